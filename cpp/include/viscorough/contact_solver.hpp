@@ -1,0 +1,102 @@
+#pragma once
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Dense>
+
+#include "viscorough/kernel.hpp"
+
+namespace viscorough {
+
+/// What the step problem prescribes.
+enum class Control {
+  mean_gap,  ///< the separation s (mean gap, m) is given; the load follows
+  load,      ///< the load per unit length P (N/m) is given; s follows
+};
+
+struct SolverOptions {
+  double tolerance = 1e-10;    ///< on the complementarity residual (see residual())
+  int max_iterations = 20000;  ///< iteration cap; reaching it raises ConvergenceError
+};
+
+/// A step problem solved to tolerance.
+struct ContactSolution {
+  Vector pressure;        ///< p_i >= 0 (Pa)
+  Vector gap;             ///< g_i = s - h_i + (compliance G * p)_i >= 0 (m)
+  double mean_gap = 0.0;  ///< s (m)
+  double load = 0.0;      ///< P = a sum_i p_i (N/m)
+  int iterations = 0;
+  double residual = 0.0;  ///< final complementarity residual
+};
+
+/// Raised when a solve misses its tolerance within the iteration cap.
+class ConvergenceError : public std::runtime_error {
+ public:
+  ConvergenceError(const std::string& what, double residual, int iterations)
+      : std::runtime_error(what), residual_(residual), iterations_(iterations) {}
+  double residual() const { return residual_; }
+  int iterations() const { return iterations_; }
+
+ private:
+  double residual_;
+  int iterations_;
+};
+
+/// @brief Solver of the step problem of DESIGN.md section 4:
+///   p >= 0,  g = s - h + c G p >= 0,  p g = 0,
+/// h the (effective) heights, c the effective compliance (1/Pa), G the kernel.
+class ContactSolver {
+ public:
+  ContactSolver(const Kernel& kernel, SolverOptions options);
+  virtual ~ContactSolver() = default;
+
+  /// Solve with s = `value` (mean_gap) or P = `value` (load). `solution.pressure`
+  /// on entry is the warm start (any size-N vector; zeros for a cold start).
+  /// Throws ConvergenceError with the residual if the tolerance is not reached.
+  virtual void solve(const Vector& heights, double compliance, Control control,
+                     double value, ContactSolution& solution) = 0;
+
+  /// Complementarity residual: the rms over all elements of the violations
+  /// (g on the contact set, min(g, 0) elsewhere) divided by the gap scale
+  /// max(rms(h - mean h), |s|). Zero exactly at the solution.
+  static double residual(const Vector& heights, const Vector& pressure, const Vector& gap,
+                         double mean_gap);
+
+  const Kernel& kernel() const { return kernel_; }
+  const SolverOptions& options() const { return options_; }
+
+ protected:
+  void fail(const char* solver_name, double residual, int iterations) const;
+
+  const Kernel& kernel_;
+  SolverOptions options_;
+};
+
+/// Constrained conjugate gradient with FFT products (Polonsky & Keer, Wear 231,
+/// 1999, adapted to mean-gap control), warm-started. The fast default.
+class ConjugateGradientSolver final : public ContactSolver {
+ public:
+  ConjugateGradientSolver(const Kernel& kernel, SolverOptions options);
+  void solve(const Vector& heights, double compliance, Control control, double value,
+             ContactSolution& solution) override;
+
+ private:
+  Vector direction_, response_, displacement_, previous_;
+};
+
+/// The paper's appendix: dense Cholesky on the contact set, set updated (drop
+/// negative pressures, add interpenetrating points) until it stops changing.
+class ActiveSetSolver final : public ContactSolver {
+ public:
+  ActiveSetSolver(const Kernel& kernel, SolverOptions options);
+  void solve(const Vector& heights, double compliance, Control control, double value,
+             ContactSolution& solution) override;
+};
+
+/// "cg" or "active-set".
+std::unique_ptr<ContactSolver> make_solver(const std::string& name, const Kernel& kernel,
+                                           SolverOptions options);
+
+}  // namespace viscorough

@@ -1,0 +1,71 @@
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+#include "bindings.hpp"
+#include "viscorough/contact_solver.hpp"
+
+namespace py = pybind11;
+
+namespace viscorough::python {
+
+void bind_solvers(py::module_& module) {
+  // ConvergenceError carries the residual; the Python side re-raises it as
+  // viscorough.ConvergenceError with .residual and .iterations.
+  static PyObject* error_type =
+      py::exception<ConvergenceError>(module, "ConvergenceError", PyExc_RuntimeError)
+          .inc_ref()
+          .ptr();
+  py::register_exception_translator([](std::exception_ptr pointer) {
+    try {
+      if (pointer) std::rethrow_exception(pointer);
+    } catch (const ConvergenceError& error) {
+      py::object instance = py::handle(error_type)(error.what());
+      instance.attr("residual") = error.residual();
+      instance.attr("iterations") = error.iterations();
+      PyErr_SetObject(error_type, instance.ptr());
+    }
+  });
+
+  py::enum_<Control>(module, "Control")
+      .value("mean_gap", Control::mean_gap)
+      .value("load", Control::load);
+
+  py::class_<SolverOptions>(module, "SolverOptions")
+      .def(py::init([](double tolerance, int max_iterations) {
+             return SolverOptions{tolerance, max_iterations};
+           }),
+           py::arg("tolerance") = 1e-10, py::arg("max_iterations") = 20000)
+      .def_readwrite("tolerance", &SolverOptions::tolerance)
+      .def_readwrite("max_iterations", &SolverOptions::max_iterations);
+
+  // One-shot elastic solve: p >= 0, g = s - h + c G p >= 0, p g = 0.
+  module.def(
+      "solve_contact",
+      [](const Vector& heights, double length, double poisson_ratio, double compliance,
+         Control control, double value, const std::string& solver_name,
+         const SolverOptions& options, const Vector& initial_pressure) {
+        Kernel kernel(static_cast<std::size_t>(heights.size()), length, poisson_ratio);
+        auto solver = make_solver(solver_name, kernel, options);
+        ContactSolution solution;
+        solution.pressure = initial_pressure.size() == heights.size()
+                                ? initial_pressure
+                                : Vector::Zero(heights.size());
+        {
+          py::gil_scoped_release release;
+          solver->solve(heights, compliance, control, value, solution);
+        }
+        py::dict result;
+        result["pressure"] = solution.pressure;
+        result["gap"] = solution.gap;
+        result["mean_gap"] = solution.mean_gap;
+        result["load"] = solution.load;
+        result["iterations"] = solution.iterations;
+        result["residual"] = solution.residual;
+        return result;
+      },
+      py::arg("heights"), py::arg("length"), py::arg("poisson_ratio"),
+      py::arg("compliance"), py::arg("control"), py::arg("value"), py::arg("solver"),
+      py::arg("options"), py::arg("initial_pressure") = Vector());
+}
+
+}  // namespace viscorough::python

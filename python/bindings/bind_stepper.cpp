@@ -1,0 +1,82 @@
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include "bindings.hpp"
+#include "viscorough/stepper.hpp"
+
+namespace py = pybind11;
+
+namespace viscorough::python {
+
+namespace {
+template <typename T>
+py::array_t<T> to_array(const std::vector<T>& values) {
+  return py::array_t<T>(static_cast<py::ssize_t>(values.size()), values.data());
+}
+
+py::array_t<double> stack(const std::vector<Vector>& fields, py::ssize_t size) {
+  py::array_t<double> out({static_cast<py::ssize_t>(fields.size()), size});
+  auto view = out.mutable_unchecked<2>();
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    for (py::ssize_t i = 0; i < size; ++i) view(k, i) = fields[k][i];
+  }
+  return out;
+}
+}  // namespace
+
+void bind_stepper(py::module_& module) {
+  py::enum_<Start>(module, "Start")
+      .value("virgin", Start::virgin)
+      .value("relaxed", Start::relaxed);
+  py::enum_<Scheme>(module, "Scheme")
+      .value("paper", Scheme::paper)
+      .value("linear", Scheme::linear);
+
+  py::class_<Stepper>(module, "Stepper")
+      .def(py::init([](const Vector& heights, double length, const Material& material,
+                       const std::string& scheme, const std::string& solver,
+                       const std::string& history, const SolverOptions& solver_options) {
+             StepperOptions options;
+             options.scheme = parse_scheme(scheme);
+             options.solver = solver;
+             options.history = history;
+             options.solver_options = solver_options;
+             return std::make_unique<Stepper>(heights, length, material, options);
+           }),
+           py::arg("heights"), py::arg("length"), py::arg("material"),
+           py::arg("scheme") = "linear", py::arg("solver") = "cg",
+           py::arg("history") = "recursive", py::arg("solver_options") = SolverOptions())
+      .def("reset", &Stepper::reset, py::arg("start"), py::arg("control"),
+           py::arg("initial_value"), py::call_guard<py::gil_scoped_release>())
+      .def(
+          "run",
+          [](Stepper& stepper, const std::vector<double>& times, Control control,
+             const std::vector<double>& values, const std::vector<std::size_t>& keep) {
+            RunRecord record;
+            {
+              py::gil_scoped_release release;
+              record = stepper.run(times, control, values, keep);
+            }
+            const py::ssize_t size = static_cast<py::ssize_t>(stepper.kernel().size());
+            py::dict result;
+            result["time"] = to_array(record.time);
+            result["mean_gap"] = to_array(record.mean_gap);
+            result["load"] = to_array(record.load);
+            result["contact_area"] = to_array(record.contact_area);
+            result["residual"] = to_array(record.residual);
+            result["iterations"] = to_array(record.iterations);
+            result["field_steps"] = to_array(record.field_steps);
+            result["pressure"] = stack(record.pressure, size);
+            result["displacement"] = stack(record.displacement, size);
+            return result;
+          },
+          py::arg("times"), py::arg("control"), py::arg("values"),
+          py::arg("keep") = std::vector<std::size_t>{})
+      .def_property_readonly("pressure", &Stepper::pressure)
+      .def_property_readonly("gap", &Stepper::gap)
+      .def("displacement", &Stepper::displacement)
+      .def_property_readonly("steps_taken", &Stepper::steps_taken);
+}
+
+}  // namespace viscorough::python

@@ -1,0 +1,34 @@
+"""viscorough: rough profiles indenting linear viscoelastic half-planes.
+
+Time-stepped periodic BEM after C. Putignano, "On the Role of Roughness in the
+Indentation of Viscoelastic Solids", Tribology Letters (2022).
+"""
+
+from importlib.metadata import PackageNotFoundError, version as _version
+
+from .dimensionless import DimensionlessResult, dimensionless
+from .laws import LoadHistory, SeparationHistory, SinusoidalSeparation
+from .material import Material
+from .profile import Profile
+from .simulate import ConvergenceError, ElasticSolution, Result, elastic_contact, simulate
+
+try:
+    __version__ = _version("viscorough")
+except PackageNotFoundError:  # running from a source tree
+    __version__ = "0+unknown"
+
+__all__ = [
+    "Profile",
+    "Material",
+    "SinusoidalSeparation",
+    "SeparationHistory",
+    "LoadHistory",
+    "simulate",
+    "elastic_contact",
+    "Result",
+    "ElasticSolution",
+    "ConvergenceError",
+    "dimensionless",
+    "DimensionlessResult",
+    "__version__",
+]

@@ -1,0 +1,368 @@
+"""Time-stepped viscoelastic contact (the C++ Stepper) and one-shot elastic solves."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional, Sequence, Union
+
+import numpy as np
+
+from . import _core
+from .laws import LoadHistory, SeparationHistory, SinusoidalSeparation
+from .material import Material
+from .profile import Profile
+
+__all__ = [
+    "simulate",
+    "elastic_contact",
+    "Result",
+    "ElasticSolution",
+    "ConvergenceError",
+    "SCHEMES",
+    "SOLVERS",
+    "HISTORIES",
+    "STARTS",
+]
+
+ConvergenceError = _core.ConvergenceError
+
+SCHEMES = ("paper", "linear")
+SOLVERS = ("cg", "active-set")
+HISTORIES = ("recursive", "full-sum")
+STARTS = ("virgin", "relaxed")
+
+Law = Union[SinusoidalSeparation, SeparationHistory, LoadHistory]
+
+
+def _check_choice(name: str, value: str, allowed: Sequence[str]) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, "
+                         f"got {value!r}")
+
+
+def _check_tolerance(name: str, value: float) -> None:
+    if not (np.isfinite(value) and 0 < value < 1):
+        raise ValueError(f"{name} must lie in (0, 1), got {value}")
+
+
+@dataclass
+class Result:
+    """Per-step observables (SI) of a simulation, and the fields that were kept.
+
+    time (s), separation s (m), load P (N/m), contact_area A (m),
+    contact_fraction A/lambda, iterations and residual of each contact solve;
+    pressure and displacement (m) have one row per entry of field_times.
+    """
+
+    time: np.ndarray
+    separation: np.ndarray
+    load: np.ndarray
+    contact_area: np.ndarray
+    iterations: np.ndarray
+    residual: np.ndarray
+    pressure: np.ndarray
+    displacement: np.ndarray
+    field_times: np.ndarray
+    profile: Profile
+    material: Material
+    law: Law
+    steps_per_cycle: Optional[int] = None
+    cycles: Optional[int] = None
+    options: dict = field(default_factory=dict)
+
+    @property
+    def contact_fraction(self) -> np.ndarray:
+        return self.contact_area / self.profile.length
+
+    def cycle_slices(self) -> list:
+        """Index slices of each completed cycle, both ends included."""
+        if self.steps_per_cycle is None:
+            raise ValueError("cycles are defined only for a periodic law on the "
+                             "default time grid (times=None)")
+        n = self.steps_per_cycle
+        completed = (self.time.size - 1) // n
+        return [slice(c * n, (c + 1) * n + 1) for c in range(completed)]
+
+    def dissipated_work(self) -> np.ndarray:
+        """W per completed cycle (J/m): W = closed integral of P d(-s) >= 0.
+
+        Trapezoid rule over the steps of each cycle (DESIGN.md section 5).
+        """
+        works = []
+        for part in self.cycle_slices():
+            load = self.load[part]
+            separation = self.separation[part]
+            works.append(-np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(separation)))
+        return np.asarray(works)
+
+    def last_cycle(self) -> slice:
+        return self.cycle_slices()[-1]
+
+
+@dataclass
+class ElasticSolution:
+    """An elastic contact at one separation or load (SI units)."""
+
+    pressure: np.ndarray
+    gap: np.ndarray
+    displacement: np.ndarray
+    separation: float
+    load: float
+    contact_area: float
+    contact_fraction: float
+    iterations: int
+    residual: float
+
+
+def _solver_options(tol: float, max_iterations: int):
+    _check_tolerance("tol", tol)
+    if int(max_iterations) < 1:
+        raise ValueError(f"max_iterations must be >= 1, got {max_iterations}")
+    return _core.SolverOptions(tolerance=float(tol), max_iterations=int(max_iterations))
+
+
+def elastic_contact(
+    profile: Profile,
+    E: float,
+    nu: float = 0.5,
+    separation: Optional[float] = None,
+    load: Optional[float] = None,
+    solver: str = "cg",
+    tol: float = 1e-10,
+    max_iterations: int = 20000,
+) -> ElasticSolution:
+    """Contact of the rigid profile on an elastic half-plane (modulus E, Pa).
+
+    Give exactly one of separation (mean gap s > 0, m) or load (P > 0, N/m).
+    """
+    material = Material.elastic(E, nu)
+    _check_choice("solver", solver, SOLVERS)
+    if (separation is None) == (load is None):
+        raise ValueError("give exactly one of separation or load")
+    if separation is not None:
+        if not (np.isfinite(separation) and separation > 0):
+            raise ValueError(f"separation must be > 0 (mean gap, m), got {separation}")
+        control, value = _core.Control.mean_gap, float(separation)
+    else:
+        if not (np.isfinite(load) and load > 0):
+            raise ValueError(f"load must be > 0 (N/m), got {load}")
+        control, value = _core.Control.load, float(load)
+    options = _solver_options(tol, max_iterations)
+    out = _core.solve_contact(
+        profile.heights, profile.length, material.nu, 1.0 / material.E0, control,
+        value, solver, options,
+    )
+    pressure = out["pressure"]
+    area = profile.spacing * np.count_nonzero(pressure > 0)
+    kernel = _core.Kernel(profile.size, profile.length, material.nu)
+    displacement = kernel.apply(pressure / material.E0)
+    return ElasticSolution(
+        pressure=pressure,
+        gap=out["gap"],
+        displacement=displacement,
+        separation=out["mean_gap"],
+        load=out["load"],
+        contact_area=area,
+        contact_fraction=area / profile.length,
+        iterations=out["iterations"],
+        residual=out["residual"],
+    )
+
+
+def _keep_indices(keep_fields, times: np.ndarray, last_cycle: Optional[slice]):
+    """Global step indices whose fields are kept."""
+    if keep_fields is None:
+        return np.zeros(0, dtype=int)
+    if isinstance(keep_fields, str):
+        _check_choice("keep_fields", keep_fields, ("all", "last-cycle"))
+        if keep_fields == "all":
+            return np.arange(times.size)
+        return np.arange(times.size)[last_cycle]
+    wanted = np.atleast_1d(np.asarray(keep_fields, dtype=float))
+    if wanted.ndim != 1 or not np.all(np.isfinite(wanted)):
+        raise ValueError("keep_fields must be None, 'all', 'last-cycle' or 1D times")
+    if np.any(wanted < times[0]) or np.any(wanted > times[-1]):
+        raise ValueError(
+            f"keep_fields times must lie in [{times[0]}, {times[-1]}], the simulated "
+            "time range"
+        )
+    return np.unique(np.abs(times[None, :] - wanted[:, None]).argmin(axis=1))
+
+
+def simulate(
+    profile: Profile,
+    material: Material,
+    law: Law,
+    times: Optional[Sequence[float]] = None,
+    steps_per_cycle: int = 64,
+    cycles: Optional[int] = None,
+    scheme: str = "linear",
+    solver: str = "cg",
+    history: str = "recursive",
+    start: str = "virgin",
+    tol: float = 1e-10,
+    steady_tol: float = 1e-4,
+    keep_fields=None,
+    max_cycles: int = 200,
+    max_iterations: int = 20000,
+) -> Result:
+    """Step the viscoelastic contact through the law (DESIGN.md section 3).
+
+    Time grid: `times` if given; otherwise, for a periodic law, steps_per_cycle
+    steps per period over `cycles` periods, or (cycles=None) period after period
+    until W changes by less than steady_tol (relative) between two cycles; for a
+    piecewise-linear law, its own knot times.
+
+    keep_fields: None, "all", "last-cycle", or times at which p(x) and u(x) are
+    kept (the nearest steps).
+    """
+    if not isinstance(profile, Profile):
+        raise TypeError("profile must be a viscorough.Profile")
+    if not isinstance(material, Material):
+        raise TypeError("material must be a viscorough.Material")
+    if not isinstance(law, (SinusoidalSeparation, SeparationHistory, LoadHistory)):
+        raise TypeError("law must be a SinusoidalSeparation, SeparationHistory or "
+                        "LoadHistory")
+    _check_choice("scheme", scheme, SCHEMES)
+    _check_choice("solver", solver, SOLVERS)
+    _check_choice("history", history, HISTORIES)
+    _check_choice("start", start, STARTS)
+    _check_tolerance("steady_tol", steady_tol)
+    options = _solver_options(tol, max_iterations)
+    control = _core.Control.load if law.control == "load" else _core.Control.mean_gap
+
+    steps_per_cycle_used = None
+    if times is not None:
+        times = np.asarray(times, dtype=float)
+        if times.ndim != 1 or times.size < 1 or not np.all(np.isfinite(times)):
+            raise ValueError("times must be a non-empty 1D array of finite values")
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("times must be strictly increasing")
+    elif law.periodic:
+        if int(steps_per_cycle) != steps_per_cycle or steps_per_cycle < 4:
+            raise ValueError(
+                f"steps_per_cycle must be an integer >= 4, got {steps_per_cycle}"
+            )
+        steps_per_cycle_used = int(steps_per_cycle)
+        if cycles is not None and (int(cycles) != cycles or cycles < 1):
+            raise ValueError(f"cycles must be None or an integer >= 1, got {cycles}")
+        if int(max_cycles) < 2:
+            raise ValueError(f"max_cycles must be >= 2, got {max_cycles}")
+    else:
+        times = law.default_times()
+
+    stepper = _core.Stepper(
+        profile.heights, profile.length, material.to_core(), scheme=scheme,
+        solver=solver, history=history, solver_options=options,
+    )
+
+    def run_chunk(chunk_times: np.ndarray, keep: np.ndarray) -> dict:
+        values = law(chunk_times)
+        return stepper.run(list(chunk_times), control, list(values), list(keep))
+
+    def initial(first_time: float) -> None:
+        value = float(law(np.asarray([first_time]))[0])
+        stepper.reset(_core.Start.relaxed if start == "relaxed" else _core.Start.virgin,
+                      control, value)
+
+    chunks = []
+    completed_cycles = None
+    if steps_per_cycle_used is None:
+        initial(float(times[0]))
+        keep = _keep_indices(keep_fields, times, None)
+        chunks.append((times, run_chunk(times, keep)))
+    else:
+        n = steps_per_cycle_used
+        dt = law.period / n
+        initial(0.0)
+        if cycles is not None:
+            times = dt * np.arange(int(cycles) * n + 1)
+            last = slice((int(cycles) - 1) * n, int(cycles) * n + 1)
+            keep = _keep_indices(keep_fields, times, last)
+            chunks.append((times, run_chunk(times, keep)))
+            completed_cycles = int(cycles)
+        else:
+            chunks, completed_cycles = _run_to_steady_state(
+                run_chunk, law, dt, n, steady_tol, int(max_cycles), keep_fields
+            )
+
+    def gather(key):
+        return np.concatenate([record[key] for _, record in chunks])
+
+    all_times = gather("time")
+    pressure = [record["pressure"] for _, record in chunks if record["pressure"].size]
+    displacement = [
+        record["displacement"] for _, record in chunks if record["displacement"].size
+    ]
+    field_times = np.concatenate(
+        [chunk_times[record["field_steps"].astype(int)] for chunk_times, record in chunks]
+    )
+    n_points = profile.size
+    return Result(
+        time=all_times,
+        separation=gather("mean_gap"),
+        load=gather("load"),
+        contact_area=gather("contact_area"),
+        iterations=gather("iterations"),
+        residual=gather("residual"),
+        pressure=np.vstack(pressure) if pressure else np.zeros((0, n_points)),
+        displacement=np.vstack(displacement) if displacement else np.zeros((0, n_points)),
+        field_times=field_times,
+        profile=profile,
+        material=material,
+        law=law,
+        steps_per_cycle=steps_per_cycle_used,
+        cycles=completed_cycles,
+        options=dict(scheme=scheme, solver=solver, history=history, start=start,
+                     tol=tol, steady_tol=steady_tol),
+    )
+
+
+def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fields):
+    """Cycle after cycle until W changes by < steady_tol (relative) between cycles.
+
+    Requested fields are kept as each cycle runs; with "last-cycle" the previous
+    cycle's fields are dropped when a new cycle completes.
+    """
+    chunks = []
+    first = np.zeros(1)
+    chunks.append((first, run_chunk(first, np.zeros(0, dtype=int))))
+    works = []
+    previous_tail = (chunks[0][1]["load"][-1], chunks[0][1]["mean_gap"][-1])
+    for cycle in range(max_cycles):
+        cycle_times = dt * np.arange(cycle * n + 1, (cycle + 1) * n + 1)
+        if keep_fields is None:
+            keep = np.zeros(0, dtype=int)
+        elif isinstance(keep_fields, str):
+            _check_choice("keep_fields", keep_fields, ("all", "last-cycle"))
+            keep = np.arange(n)
+        else:
+            wanted = np.atleast_1d(np.asarray(keep_fields, dtype=float))
+            inside = wanted[(wanted > cycle_times[0] - dt / 2)
+                            & (wanted <= cycle_times[-1] + dt / 2)]
+            keep = np.unique(np.abs(cycle_times[None, :] - inside[:, None]).argmin(1))
+        record = run_chunk(cycle_times, keep)
+        if keep_fields == "last-cycle" and len(chunks) > 1:
+            # Only the final cycle's fields are wanted: drop the previous cycle's.
+            _, previous = chunks[-1]
+            previous["pressure"] = np.zeros((0, previous["pressure"].shape[-1]))
+            previous["displacement"] = np.zeros((0, previous["pressure"].shape[-1]))
+            previous["field_steps"] = np.zeros(0, dtype=np.uint64)
+        chunks.append((cycle_times, record))
+        load = np.concatenate([[previous_tail[0]], record["load"]])
+        separation = np.concatenate([[previous_tail[1]], record["mean_gap"]])
+        previous_tail = (load[-1], separation[-1])
+        works.append(-np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(separation)))
+        if len(works) >= 2:
+            change = abs(works[-1] - works[-2])
+            if change <= steady_tol * abs(works[-1]) or works[-1] == works[-2]:
+                return chunks, len(works)
+    error = ConvergenceError(
+        f"no periodic steady state after max_cycles={max_cycles} cycles: W changed "
+        f"by {abs(works[-1] - works[-2]):.3e} J/m (relative "
+        f"{abs(works[-1] - works[-2]) / max(abs(works[-1]), 1e-300):.3e}) in the last "
+        f"cycle, steady_tol={steady_tol}"
+    )
+    error.residual = abs(works[-1] - works[-2]) / max(abs(works[-1]), 1e-300)
+    error.iterations = max_cycles
+    raise error
