@@ -29,6 +29,7 @@ Stepper::Stepper(const Vector& heights, double length, const Material& material,
   known_part_ = Vector::Zero(n);
   shifted_heights_ = Vector::Zero(n);
   creep_pressure_ = Vector::Zero(n);
+  older_pressure_ = Vector::Zero(n);
   solution_.pressure = Vector::Zero(n);
   solution_.gap = Vector::Zero(n);
 }
@@ -41,6 +42,8 @@ void Stepper::reset(Start start, Control control, double initial_value) {
                    solution_);
   }
   history_->reset(solution_.pressure);
+  older_pressure_ = solution_.pressure;
+  last_time_step_ = 0.0;
   steps_taken_ = 0;
 }
 
@@ -58,10 +61,19 @@ StepRecord Stepper::step(double time, Control control, double value) {
   // Paper Eq. 18: the past shifts the profile, h_eff = h - G * b.
   kernel_.apply(known_part_, shifted_heights_);
   shifted_heights_ = heights_ - shifted_heights_;
+  // Warm start: the pressure extrapolated linearly from the last two steps,
+  // an O(dt^2) guess instead of the O(dt) of the last pressure alone.
+  const Vector last_pressure = solution_.pressure;
+  if (steps_taken_ >= 2 && last_time_step_ > 0.0) {
+    const double ratio = time_step / last_time_step_;
+    solution_.pressure =
+        (last_pressure + ratio * (last_pressure - older_pressure_)).cwiseMax(0.0);
+  }
   solver_->solve(shifted_heights_, compliance, control, value, solution_);
+  older_pressure_ = last_pressure;
+  last_time_step_ = time_step;
   history_->commit(solution_.pressure);
   creep_pressure_ = compliance * solution_.pressure + known_part_;
-  // Report the true gap s - h + u, not the shifted one (identical numbers).
   last_time_ = time;
   ++steps_taken_;
 

@@ -74,8 +74,11 @@ class ContactSolver {
   SolverOptions options_;
 };
 
-/// Constrained conjugate gradient with FFT products (Polonsky & Keer, Wear 231,
-/// 1999, adapted to mean-gap control), warm-started. The fast default.
+/// Constrained conjugate gradient with FFT products, warm-started: the fast
+/// default. Mean-gap control: projected CG on the free set {p > 0 or g < 0}
+/// with the FFT-based preconditioner of Vollebregt (J. Comput. Phys. 2014,
+/// doi:10.1016/j.jcp.2014.01.028), the inverse kernel |q|/(2(1-nu^2)) applied
+/// on the free set. Load control: Polonsky & Keer (Wear 231, 1999).
 class ConjugateGradientSolver final : public ContactSolver {
  public:
   ConjugateGradientSolver(const Kernel& kernel, SolverOptions options);
@@ -83,7 +86,21 @@ class ConjugateGradientSolver final : public ContactSolver {
              ContactSolution& solution) override;
 
  private:
-  Vector direction_, response_, displacement_, previous_;
+  void solve_mean_gap(const Vector& heights, double compliance, double mean_gap,
+                      ContactSolution& solution);
+  void solve_load(const Vector& heights, double compliance, double load,
+                  ContactSolution& solution);
+
+  std::vector<double> inverse_coefficients_;  // 1/G_k, k = 0..N/2 (k = 0: 1/G_1)
+  std::vector<double> scaled_inverse_;        // inverse_coefficients_ / compliance
+  std::vector<char> free_, previous_free_;
+  IndexList clipped_;
+  std::vector<double> clip_amounts_;
+  // A few clipped points are cheaper as kernel columns than as one more FFT;
+  // the gap is recomputed exactly now and then so round-off cannot build up.
+  std::size_t max_direct_corrections_ = 8;
+  int exact_gap_interval_ = 32;
+  Vector direction_, response_, displacement_, residual_, preconditioned_;
 };
 
 /// The paper's appendix: dense Cholesky on the contact set, set updated (drop

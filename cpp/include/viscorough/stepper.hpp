@@ -80,8 +80,8 @@ class Stepper {
   std::unique_ptr<History> history_;
   std::unique_ptr<ContactSolver> solver_;
   ContactSolution solution_;
-  Vector known_part_, shifted_heights_, creep_pressure_;
-  double last_time_ = 0.0;
+  Vector known_part_, shifted_heights_, creep_pressure_, older_pressure_;
+  double last_time_ = 0.0, last_time_step_ = 0.0;
   std::size_t steps_taken_ = 0;
 };
 
