@@ -6,6 +6,7 @@ add_library(viscorough_core STATIC
   src/contact_solver.cpp
   src/conjugate_gradient.cpp
   src/active_set.cpp
+  src/patch_preconditioner.cpp
   src/stepper.cpp)
 add_library(viscorough::core ALIAS viscorough_core)
 target_include_directories(viscorough_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -45,7 +45,21 @@ void ActiveSetSolver::solve(const Vector& heights, double compliance, Control co
   int iteration = 0;
   for (;; ++iteration) {
     if (iteration >= options_.max_iterations) {
-      fail("active-set", residual(heights, p, g, s), iteration);
+      // Judge the capped iterate as a candidate: negative pressures clipped,
+      // gap recomputed; only a residual above tolerance is a failure.
+      p = p.cwiseMax(0.0);
+      kernel_.apply(p, displacement);
+      g = compliance * displacement - heights;
+      g.array() += s;
+      const double res = residual(heights, p, g, s);
+      if (res <= options_.tolerance) {
+        solution.mean_gap = s;
+        solution.load = a * p.sum();
+        solution.iterations = iteration;
+        solution.residual = res;
+        return;
+      }
+      fail("active-set", res, iteration);
     }
     const Eigen::Index count = static_cast<Eigen::Index>(contact.size());
     p.setZero();
@@ -53,7 +67,8 @@ void ActiveSetSolver::solve(const Vector& heights, double compliance, Control co
       const Eigen::MatrixXd matrix = compliance * kernel_.dense(contact);
       Eigen::MatrixXd rhs(count, load_control ? 2 : 1);
       for (Eigen::Index j = 0; j < count; ++j) {
-        rhs(j, 0) = heights[contact[j]] - s;
+        // Under load control s is unknown: solve for h and for 1 separately.
+        rhs(j, 0) = load_control ? heights[contact[j]] : heights[contact[j]] - s;
         if (load_control) rhs(j, 1) = 1.0;
       }
       const Eigen::MatrixXd x = solve_dense(matrix, rhs);

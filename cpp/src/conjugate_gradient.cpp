@@ -1,5 +1,8 @@
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <cstdio>
+#include <cstdlib>
 
 #include "viscorough/contact_solver.hpp"
 
@@ -7,7 +10,7 @@ namespace viscorough {
 
 ConjugateGradientSolver::ConjugateGradientSolver(const Kernel& kernel,
                                                  SolverOptions options)
-    : ContactSolver(kernel, options) {
+    : ContactSolver(kernel, options), patch_preconditioner_(kernel) {
   const Eigen::Index n = static_cast<Eigen::Index>(kernel.size());
   direction_ = Vector::Zero(n);
   response_ = Vector::Zero(n);
@@ -15,7 +18,6 @@ ConjugateGradientSolver::ConjugateGradientSolver(const Kernel& kernel,
   residual_ = Vector::Zero(n);
   preconditioned_ = Vector::Zero(n);
   free_.assign(static_cast<std::size_t>(n), 0);
-  previous_free_.assign(static_cast<std::size_t>(n), 0);
   const auto& coefficients = kernel.coefficients();
   inverse_coefficients_.resize(coefficients.size());
   for (std::size_t k = 1; k < coefficients.size(); ++k) {
@@ -42,8 +44,13 @@ void ConjugateGradientSolver::solve(const Vector& heights, double compliance,
   solution.load = kernel_.element_width() * solution.pressure.sum();
 }
 
-// Minimise 1/2 c p'Gp + (s - h)'p over p >= 0; the gradient is the gap g.
-// Free variables: p > 0, or p = 0 with g < 0 (moving them lowers the energy).
+// Minimise 1/2 p'Kp - (h - s)'p over p >= 0, K = c G; the gradient is the gap
+// g. MPRGP (Dostal & Schoeberl, Comput. Optim. Appl. 30, 2005,
+// doi:10.1007/s10589-005-4559-3): preconditioned CG inside the face {p > 0},
+// stopped at its boundary and followed by a projected gradient step
+// (expansion), and proportioning steps that let interpenetrating points in
+// when their chopped gradient dominates. Every step keeps p feasible, so the
+// gap is updated exactly as g -= step K d, with no FFT for the projection.
 void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compliance,
                                              double mean_gap,
                                              ContactSolution& solution) {
@@ -53,86 +60,135 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
   for (std::size_t k = 0; k < scaled_inverse_.size(); ++k) {
     scaled_inverse_[k] = inverse_coefficients_[k] / compliance;
   }
-  auto update_gap = [&]() {
+  double largest_coefficient = 0.0;
+  for (double coefficient : kernel_.coefficients()) {
+    largest_coefficient = std::max(largest_coefficient, coefficient);
+  }
+  // Fixed expansion step, in (0, 2/||K||]; ||K|| = c max_k G_k (circulant).
+  const double expansion_step = 1.9 / (compliance * largest_coefficient);
+  // Gamma of MPRGP: proportioning when ||chopped|| > Gamma ||free gradient||.
+  const double proportioning_ratio = 1.0;
+
+  auto exact_gap = [&]() {
     kernel_.apply(p, displacement_);
     g = compliance * displacement_ - heights;
     g.array() += mean_gap;
   };
-
-  update_gap();
-  double previous_product = 1.0;
-  bool have_direction = false;
-  int iteration = 0;
-  double res = 0.0;
-  for (;; ++iteration) {
-    res = residual(heights, p, g, mean_gap);
-    if (res <= options_.tolerance) break;
-    if (iteration >= options_.max_iterations) fail("cg", res, iteration);
-
-    bool entered = false;
-    bool any_free = false;
+  // Free gradient (on p > 0) into residual_, chopped gradient norm returned.
+  auto split_gradient = [&](double& free_norm2) {
+    double chopped_norm2 = 0.0;
+    free_norm2 = 0.0;
     for (Eigen::Index i = 0; i < n; ++i) {
-      const bool is_free = p[i] > 0.0 || g[i] < 0.0;
+      const bool is_free = p[i] > 0.0;
       free_[i] = is_free;
-      any_free = any_free || is_free;
-      entered = entered || (is_free && !previous_free_[i]);
       residual_[i] = is_free ? g[i] : 0.0;
+      if (is_free) {
+        free_norm2 += g[i] * g[i];
+      } else if (g[i] < 0.0) {
+        chopped_norm2 += g[i] * g[i];
+      }
     }
-    if (!any_free) break;  // no contact and no interpenetration: p = 0 solves it
-    kernel_.apply_multiplier(scaled_inverse_, residual_.data(), preconditioned_.data());
-    double product = 0.0;
+    return chopped_norm2;
+  };
+  auto precondition = [&]() {
+    switch (options_.preconditioner) {
+      case Preconditioner::patch:
+        patch_preconditioner_.update(free_, compliance);
+        patch_preconditioner_.apply(residual_, preconditioned_);
+        break;
+      case Preconditioner::fft:
+        kernel_.apply_multiplier(scaled_inverse_, residual_.data(),
+                                 preconditioned_.data());
+        break;
+      case Preconditioner::none:
+        preconditioned_ = residual_;
+        break;
+    }
     for (Eigen::Index i = 0; i < n; ++i) {
       if (!free_[i]) preconditioned_[i] = 0.0;
-      product += residual_[i] * preconditioned_[i];
     }
-    // Restart conjugacy when the free set grows (Polonsky & Keer's rule).
-    const double beta = (have_direction && !entered) ? product / previous_product : 0.0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      direction_[i] = free_[i] ? preconditioned_[i] + beta * direction_[i] : 0.0;
-    }
-    previous_product = product;
-    have_direction = true;
+  };
 
-    kernel_.apply(direction_, response_);
-    response_ *= compliance;
-    const double curvature = direction_.dot(response_);
-    const double slope = g.dot(direction_);
-    if (!(curvature > 0.0)) fail("cg", res, iteration);
-    const double step = slope / curvature;
-    // g changes by -step * K t, except where the projection clipped p at zero;
-    // those few corrections use columns of the kernel instead of another FFT.
-    clipped_.clear();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (!free_[i]) continue;
-      const double trial = p[i] - step * direction_[i];
-      if (trial < 0.0) {
-        clipped_.push_back(i);
-        clip_amounts_.push_back(-trial);
-        p[i] = 0.0;
-      } else {
-        p[i] = trial;
-      }
+  const double scale = gap_scale(heights, mean_gap);
+  exact_gap();
+  double free_norm2 = 0.0;
+  double chopped_norm2 = split_gradient(free_norm2);
+  precondition();
+  direction_ = preconditioned_;
+  int iteration = 0;
+  int since_exact = 0;
+  double res = 0.0;
+  for (;; ++iteration) {
+    res = residual_scaled(p, g, scale);
+    if (res <= options_.tolerance) {
+      if (since_exact == 0) break;
+      // Converged on an updated gap: confirm on an exact one.
+      exact_gap();
+      since_exact = 0;
+      chopped_norm2 = split_gradient(free_norm2);
+      precondition();
+      direction_ = preconditioned_;
+      --iteration;
+      continue;
     }
-    std::swap(free_, previous_free_);
-    if (clipped_.size() > max_direct_corrections_ ||
-        iteration % exact_gap_interval_ == exact_gap_interval_ - 1) {
-      update_gap();
-    } else {
+    if (iteration >= options_.max_iterations) fail("cg", res, iteration);
+
+    bool projected = false;
+    if (chopped_norm2 > proportioning_ratio * proportioning_ratio * free_norm2) {
+      // Proportioning: along the chopped gradient, so interpenetrating points enter.
+      for (Eigen::Index i = 0; i < n; ++i) {
+        direction_[i] = (!free_[i] && g[i] < 0.0) ? g[i] : 0.0;
+      }
+      kernel_.apply(direction_, response_);
+      response_ *= compliance;
+      const double step = chopped_norm2 / direction_.dot(response_);
+      p.noalias() -= step * direction_;
       g.noalias() -= step * response_;
-      const Vector& influence = kernel_.influence();
-      for (std::size_t c = 0; c < clipped_.size(); ++c) {
-        const Eigen::Index j = clipped_[c];
-        const double amount = compliance * clip_amounts_[c];
-        // column j of the circulant: g_i += amount * influence[(i - j) mod N]
-        g.segment(j, n - j).noalias() += amount * influence.head(n - j);
-        g.head(j).noalias() += amount * influence.tail(j);
+    } else {
+      kernel_.apply(direction_, response_);
+      response_ *= compliance;
+      const double curvature = direction_.dot(response_);
+      if (!(curvature > 0.0)) fail("cg", res, iteration);
+      const double cg_step = g.dot(direction_) / curvature;
+      double feasible_step = std::numeric_limits<double>::infinity();
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (direction_[i] > 0.0) {
+          feasible_step = std::min(feasible_step, p[i] / direction_[i]);
+        }
+      }
+      if (cg_step <= feasible_step) {
+        // Conjugate gradient step inside the face: the face and so the
+        // preconditioner are unchanged, conjugacy holds.
+        p.noalias() -= cg_step * direction_;
+        g.noalias() -= cg_step * response_;
+        ++since_exact;
+        if (since_exact < exact_gap_interval_) {
+          chopped_norm2 = split_gradient(free_norm2);
+          precondition();
+          const double conjugation = preconditioned_.dot(response_) / curvature;
+          direction_ = preconditioned_ - conjugation * direction_;
+          continue;
+        }
+      } else {
+        // Expansion: to the face boundary, then a fixed projected gradient step.
+        p.noalias() -= feasible_step * direction_;
+        g.noalias() -= feasible_step * response_;
+        for (Eigen::Index i = 0; i < n; ++i) {
+          p[i] = p[i] > 0.0 ? std::max(p[i] - expansion_step * g[i], 0.0) : 0.0;
+        }
+        projected = true;
       }
     }
-    clip_amounts_.clear();
-    // Converging on an updated gap must be confirmed on an exact one.
-    if (residual(heights, p, g, mean_gap) <= options_.tolerance) update_gap();
+    // New face: restart CG; after a projection (or long drift) g is recomputed.
+    ++since_exact;
+    if (projected || since_exact >= exact_gap_interval_) {
+      exact_gap();
+      since_exact = 0;
+    }
+    chopped_norm2 = split_gradient(free_norm2);
+    precondition();
+    direction_ = preconditioned_;
   }
-  std::fill(previous_free_.begin(), previous_free_.end(), 0);
   solution.mean_gap = mean_gap;
   solution.iterations = iteration;
   solution.residual = res;

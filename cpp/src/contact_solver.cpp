@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace viscorough {
@@ -16,23 +17,32 @@ ContactSolver::ContactSolver(const Kernel& kernel, SolverOptions options)
   }
 }
 
-double ContactSolver::residual(const Vector& heights, const Vector& pressure,
-                               const Vector& gap, double mean_gap) {
-  const Eigen::Index n = heights.size();
+double ContactSolver::gap_scale(const Vector& heights, double mean_gap) {
+  const double height_rms =
+      std::sqrt((heights.array() - heights.mean()).square().mean());
+  return std::max(height_rms, std::abs(mean_gap));
+}
+
+double ContactSolver::residual_scaled(const Vector& pressure, const Vector& gap,
+                                      double scale) {
+  const Eigen::Index n = gap.size();
   double violation = 0.0;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double g = gap[i];
-    if (pressure[i] > 0.0) {
-      violation += g * g;
-    } else if (g < 0.0) {
-      violation += g * g;
-    }
+    // g on the contact set, min(g, 0) elsewhere.
+    if (pressure[i] > 0.0 || g < 0.0) violation += g * g;
   }
-  const double height_rms =
-      std::sqrt((heights.array() - heights.mean()).square().mean());
-  const double scale = std::max(height_rms, std::abs(mean_gap));
-  if (!(scale > 0.0)) return std::sqrt(violation / static_cast<double>(n));
-  return std::sqrt(violation / static_cast<double>(n)) / scale;
+  // A broken-down iterate (NaN, inf) is never converged.
+  if (!std::isfinite(violation) || !pressure.allFinite()) {
+    return std::numeric_limits<double>::infinity();
+  }
+  const double rms = std::sqrt(violation / static_cast<double>(n));
+  return scale > 0.0 ? rms / scale : rms;
+}
+
+double ContactSolver::residual(const Vector& heights, const Vector& pressure,
+                               const Vector& gap, double mean_gap) {
+  return residual_scaled(pressure, gap, gap_scale(heights, mean_gap));
 }
 
 void ContactSolver::fail(const char* solver_name, double residual, int iterations) const {
@@ -41,6 +51,14 @@ void ContactSolver::fail(const char* solver_name, double residual, int iteration
           << " > tol " << options_.tolerance << " after " << iterations
           << " iterations";
   throw ConvergenceError(message.str(), residual, iterations);
+}
+
+Preconditioner parse_preconditioner(const std::string& name) {
+  if (name == "patch") return Preconditioner::patch;
+  if (name == "fft") return Preconditioner::fft;
+  if (name == "none") return Preconditioner::none;
+  throw std::invalid_argument("preconditioner must be 'patch', 'fft' or 'none', got '" +
+                              name + "'");
 }
 
 std::unique_ptr<ContactSolver> make_solver(const std::string& name, const Kernel& kernel,

@@ -31,10 +31,13 @@ void bind_solvers(py::module_& module) {
       .value("load", Control::load);
 
   py::class_<SolverOptions>(module, "SolverOptions")
-      .def(py::init([](double tolerance, int max_iterations) {
-             return SolverOptions{tolerance, max_iterations};
+      .def(py::init([](double tolerance, int max_iterations,
+                       const std::string& preconditioner) {
+             return SolverOptions{tolerance, max_iterations,
+                                  parse_preconditioner(preconditioner)};
            }),
-           py::arg("tolerance") = 1e-10, py::arg("max_iterations") = 20000)
+           py::arg("tolerance") = 1e-10, py::arg("max_iterations") = 20000,
+           py::arg("preconditioner") = "patch")
       .def_readwrite("tolerance", &SolverOptions::tolerance)
       .def_readwrite("max_iterations", &SolverOptions::max_iterations);
 

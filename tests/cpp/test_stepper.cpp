@@ -1,1 +1,381 @@
+// Stepper (DESIGN.md section 3): the elastic limit, Lee-Radok for a contact
+// area that never shrinks, the relaxation of a held indentation, and the two
+// histories giving the same run.
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "test_support.hpp"
+#include "viscorough/stepper.hpp"
+
+namespace {
+
+using viscorough::ContactSolution;
+using viscorough::Control;
+using viscorough::Material;
+using viscorough::Scheme;
+using viscorough::SolverOptions;
+using viscorough::Start;
+using viscorough::Stepper;
+using viscorough::StepperOptions;
+using viscorough::StepRecord;
+using viscorough_test::report;
+using viscorough_test::worst_of;
+using Vector = Eigen::VectorXd;
+
+// SI units: 1 mm period, the paper's solid (E0 = 1 MPa, E_inf = 10 MPa, tau =
+// 0.1 s, so tau_R = tau E0 / E_inf = 0.01 s), nu = 0.5.
+constexpr double kLength = 1.0e-3, kRubbery = 1.0e6, kGlassy = 1.0e7, kTau = 0.1;
+constexpr double kTauR = kTau * kRubbery / kGlassy;
+constexpr double kPoisson = 0.5;
+
+StepperOptions options_with(Scheme scheme, const std::string& history = "recursive") {
+  StepperOptions options;
+  options.scheme = scheme;
+  options.history = history;
+  options.solver_options.tolerance = 1e-12;
+  return options;
+}
+
+// E_R(t) = E0 + (E_inf - E0) exp(-t / tau_R) (DESIGN.md section 1).
+double relaxation_modulus(double t) {
+  return kRubbery + (kGlassy - kRubbery) * std::exp(-t / kTauR);
+}
+
+// The elastic solve at unit modulus, independent of the stepper and its history.
+ContactSolution elastic_solution(const Vector& heights, double compliance,
+                                 Control control, double value) {
+  const viscorough::Kernel kernel(static_cast<std::size_t>(heights.size()), kLength,
+                                  kPoisson);
+  SolverOptions options;
+  options.tolerance = 1e-12;
+  viscorough::ConjugateGradientSolver solver(kernel, options);
+  ContactSolution solution;
+  solution.pressure = Vector::Zero(heights.size());
+  solver.solve(heights, compliance, control, value, solution);
+  EXPECT_TRUE(solution.pressure.allFinite()) << "non-finite elastic pressure";
+  return solution;
+}
+
+// NaN would slip through the error maxima below; every step must be finite.
+void expect_finite(const Stepper& stepper, double time) {
+  EXPECT_TRUE(stepper.pressure().allFinite() && stepper.gap().allFinite())
+      << "non-finite pressure or gap at t = " << time;
+}
+
+// E0 = E_inf: no Prony term, the body is elastic, and every step of a run must be
+// the one-shot elastic solve at that step's control, whatever came before.
+TEST(Stepper, ElasticMaterialEqualsOneShotElasticSolveAtEveryStep) {
+  const Eigen::Index n = 256;
+  const Vector heights = viscorough_test::rough_profile(n, 99u, 2, 32, 0.7) * 1.0e-6;
+  const Material elastic =
+      viscorough::standard_linear_solid(kRubbery, kRubbery, kTau, kPoisson);
+  ASSERT_EQ(elastic.terms(), 0u);
+  // Up and down, with uneven steps.
+  const std::vector<double> times = {0.0, 0.01, 0.015, 0.05, 0.051, 0.2, 0.3};
+  const std::vector<double> separations = {1.2e-6, 0.8e-6, 0.3e-6, 0.6e-6,
+                                           0.5e-6, 1.0e-6, 0.2e-6};
+  for (Scheme scheme : {Scheme::paper, Scheme::linear}) {
+    Stepper stepper(heights, kLength, elastic, options_with(scheme));
+    stepper.reset(Start::virgin, Control::mean_gap, 0.0);
+    double worst_load = 0.0, worst_pressure = 0.0, worst_displacement = 0.0;
+    double worst_gap = 0.0;
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      const StepRecord record =
+          stepper.step(times[k], Control::mean_gap, separations[k]);
+      expect_finite(stepper, times[k]);
+      const ContactSolution one_shot =
+          elastic_solution(heights, 1.0 / kRubbery, Control::mean_gap, separations[k]);
+      worst_load = worst_of(worst_load, std::abs(record.load / one_shot.load - 1.0));
+      worst_pressure =
+          worst_of(worst_pressure, viscorough_test::relative_max_difference(
+                                       stepper.pressure(), one_shot.pressure));
+      // u = G * (p / E0) and g = s - h + u.
+      Vector displacement(n);
+      stepper.kernel().apply(one_shot.pressure, displacement);
+      displacement /= kRubbery;
+      worst_displacement =
+          worst_of(worst_displacement, viscorough_test::relative_max_difference(
+                                           stepper.displacement(), displacement));
+      const Vector gap =
+          (separations[k] - heights.array()).matrix() + stepper.displacement();
+      worst_gap = worst_of(
+          worst_gap, (stepper.gap() - gap).cwiseAbs().maxCoeff() / 1.0e-6);  // of h_rms
+      EXPECT_EQ(record.mean_gap, separations[k]);
+      EXPECT_EQ(record.contact_area,
+                stepper.kernel().element_width() *
+                    static_cast<double>((one_shot.pressure.array() > 0.0).count()));
+    }
+    const std::string label = scheme == Scheme::paper ? "paper" : "linear";
+    report("elastic stepper vs one-shot: load, " + label, worst_load);
+    report("elastic stepper vs one-shot: pressure, " + label, worst_pressure);
+    report("elastic stepper vs one-shot: displacement, " + label, worst_displacement);
+    report("elastic stepper: gap vs s - h + u, of h_rms, " + label, worst_gap);
+    // Measured, committed CG / CG with the patch preconditioner in progress:
+    // load 3.1e-12 / 8.1e-13, pressure 1.1e-11 / 1.8e-11, displacement 3.6e-12
+    // / 4.7e-12. The stepper warm-starts where the one-shot solve starts cold, so
+    // the two stop at different points inside tol = 1e-12 (pressures differ
+    // more: the inverse kernel amplifies a gap error); bounds ~30-100x that.
+    EXPECT_LT(worst_load, 1e-10) << label;
+    EXPECT_LT(worst_pressure, 1e-9) << label;
+    EXPECT_LT(worst_displacement, 1e-10) << label;
+    // Measured: 7.4e-16 (the gap is s - h + u by construction, to round-off).
+    EXPECT_LT(worst_gap, 1e-12) << label;
+  }
+}
+
+// Westergaard's sinusoid pressed in monotonically: s(t) falls linearly from
+// 0.8 Delta to 0.3 Delta over 5 tau_R after a jump at t = 0, so the contact area
+// only grows and Lee-Radok holds: the area is the elastic one at s(t) and
+//   P(t) = sum_k E_R(t - t_k) (P1(s_k) - P1(s_{k-1})),  P1 the elastic load at
+// unit modulus. The paper's scheme solves the step problem exactly for
+// increments at the step times, so its discrete relaxation function r_n, from
+//   sum_{k<=n} J((n-k) dt) (r_k - r_{k-1}) = 1,
+// gives P^n = sum_k r_{n-k} dP1^k to solver precision, and r_n -> E_R(n dt)
+// at first order in dt (the scheme holds p constant over each step).
+TEST(Stepper, LeeRadokForMonotonicIndentationWithPaperScheme) {
+  const Eigen::Index n = 256;
+  const double amplitude = 1.0e-5;
+  const Vector heights = viscorough_test::sinusoid(n, amplitude);
+  const Material material =
+      viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
+  const double duration = 5.0 * kTauR;
+  std::vector<double> continuum_errors;
+  for (int steps : {25, 50, 100}) {
+    const double dt = duration / steps;
+    std::vector<double> unit_loads;  // P1(s_k)
+    Stepper stepper(heights, kLength, material, options_with(Scheme::paper));
+    stepper.reset(Start::virgin, Control::mean_gap, 0.0);
+    // Discrete relaxation function of the paper's scheme, from J alone.
+    std::vector<double> relaxation;
+    auto creep = [&](double t) {
+      return 1.0 / kRubbery - (1.0 / kRubbery - 1.0 / kGlassy) * std::exp(-t / kTau);
+    };
+    double worst_discrete = 0.0, worst_continuum = 0.0, worst_area = 0.0;
+    for (int k = 0; k <= steps; ++k) {
+      double known = 0.0;  // sum_{j<k} J((k-j) dt) (r_j - r_{j-1})
+      for (int j = 0; j < k; ++j) {
+        known +=
+            creep((k - j) * dt) * (relaxation[j] - (j > 0 ? relaxation[j - 1] : 0.0));
+      }
+      relaxation.push_back((k > 0 ? relaxation[k - 1] : 0.0) +
+                           (1.0 - known) / creep(0.0));
+
+      const double t = k * dt;
+      const double separation = amplitude * (0.8 - 0.5 * t / duration);
+      const ContactSolution unit =
+          elastic_solution(heights, 1.0, Control::mean_gap, separation);
+      unit_loads.push_back(unit.load);
+      const double unit_area =
+          stepper.kernel().element_width() *
+          static_cast<double>((unit.pressure.array() > 0.0).count());
+      const StepRecord record = stepper.step(t, Control::mean_gap, separation);
+      expect_finite(stepper, t);
+
+      double discrete = 0.0, continuum = 0.0;
+      for (int j = 0; j <= k; ++j) {
+        const double increment = unit_loads[j] - (j > 0 ? unit_loads[j - 1] : 0.0);
+        ASSERT_GE(increment, 0.0) << "the area must not shrink";
+        discrete += relaxation[k - j] * increment;
+        continuum += relaxation_modulus((k - j) * dt) * increment;
+      }
+      worst_discrete = worst_of(worst_discrete, std::abs(record.load / discrete - 1.0));
+      worst_continuum =
+          worst_of(worst_continuum, std::abs(record.load / continuum - 1.0));
+      worst_area = worst_of(worst_area, std::abs(record.contact_area - unit_area) /
+                                            stepper.kernel().element_width());
+    }
+    continuum_errors.push_back(worst_continuum);
+    const std::string label = "dt = tau_R / " + std::to_string(steps / 5);
+    report("Lee-Radok, stepper vs discrete relaxation, " + label, worst_discrete);
+    report("Lee-Radok, stepper vs E_R sum, " + label, worst_continuum);
+    report("Lee-Radok, area vs elastic area / a, " + label, worst_area);
+    // Measured: <= 1.5e-11 at all three steps (solver tolerance 1e-12, plus the
+    // unit-modulus solves); the areas equal to the element.
+    EXPECT_LT(worst_discrete, 1e-9) << label;
+    EXPECT_EQ(worst_area, 0.0) << label;
+  }
+  // Measured against the E_R sum: 5.5e-2 / 2.8e-2 / 1.41e-2 at dt = tau_R/5, /10,
+  // /20, ratios 1.96 / 1.98: the paper's scheme is first order (it takes p
+  // constant over each step while the true p relaxes inside it), so this is the
+  // scheme's error, not the solver's. The bound at the finest step is 1.4x it.
+  EXPECT_LT(continuum_errors[2], 0.02);
+  for (std::size_t i = 1; i < continuum_errors.size(); ++i) {
+    const double ratio = continuum_errors[i - 1] / continuum_errors[i];
+    report("Lee-Radok error ratio on halving dt", ratio);
+    EXPECT_NEAR(ratio, 2.0, 0.2);
+  }
+}
+
+// A jump to s0 held constant: the area stays the elastic one and the load relaxes
+// as P(t) = E_R(t) P1(s0). The error at t = 3 tau_R falls with dt at first order
+// for the paper's scheme and second order for the linear one.
+TEST(Stepper, HeldIndentationRelaxesAsRelaxationModulus) {
+  const Eigen::Index n = 128;
+  const double amplitude = 1.0e-5, separation = 0.4 * amplitude;
+  const Vector heights = viscorough_test::sinusoid(n, amplitude);
+  const Material material =
+      viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
+  const ContactSolution unit =
+      elastic_solution(heights, 1.0, Control::mean_gap, separation);
+  const double duration = 3.0 * kTauR;
+  const double expected = relaxation_modulus(duration) * unit.load;
+  for (Scheme scheme : {Scheme::paper, Scheme::linear}) {
+    std::vector<double> errors;
+    for (int steps : {15, 30, 60}) {
+      Stepper stepper(heights, kLength, material, options_with(scheme));
+      stepper.reset(Start::virgin, Control::mean_gap, 0.0);
+      StepRecord record;
+      for (int k = 0; k <= steps; ++k) {
+        record = stepper.step(duration * k / steps, Control::mean_gap, separation);
+        expect_finite(stepper, record.time);
+        EXPECT_EQ(record.contact_area,
+                  stepper.kernel().element_width() *
+                      static_cast<double>((unit.pressure.array() > 0.0).count()));
+      }
+      errors.push_back(std::abs(record.load / expected - 1.0));
+    }
+    const std::string label = scheme == Scheme::paper ? "paper" : "linear";
+    report("held indentation, error at 3 tau_R, dt = tau_R/20, " + label,
+           errors.back());
+    // Measured at dt = tau_R/20: 2.08e-2 (paper), 1.74e-4 (linear).
+    EXPECT_LT(errors.back(), scheme == Scheme::paper ? 0.03 : 2.5e-4) << label;
+    for (std::size_t i = 1; i < errors.size(); ++i) {
+      const double ratio = errors[i - 1] / errors[i];
+      report("held indentation, error ratio on halving dt, " + label, ratio);
+      // Measured ratios: paper 1.985 / 1.994, linear 4.003 / 4.001.
+      EXPECT_NEAR(ratio, scheme == Scheme::paper ? 2.0 : 4.0,
+                  scheme == Scheme::paper ? 0.2 : 0.4)
+          << label;
+    }
+  }
+}
+
+// Relaxed start: the body has carried the E0 solution at s0 for ever, so holding
+// s0 keeps the load at E0 P1(s0) in both schemes.
+TEST(Stepper, RelaxedStartHeldStaysAtRelaxedElasticSolution) {
+  const Eigen::Index n = 128;
+  const Vector heights = viscorough_test::rough_profile(n, 7u, 2, 16, 0.6) * 1.0e-6;
+  const Material material =
+      viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
+  const double separation = 0.4e-6;
+  const ContactSolution relaxed =
+      elastic_solution(heights, 1.0 / kRubbery, Control::mean_gap, separation);
+  for (Scheme scheme : {Scheme::paper, Scheme::linear}) {
+    Stepper stepper(heights, kLength, material, options_with(scheme));
+    stepper.reset(Start::relaxed, Control::mean_gap, separation);
+    double worst = 0.0;
+    for (int k = 0; k < 10; ++k) {
+      const StepRecord record = stepper.step(0.003 * k, Control::mean_gap, separation);
+      expect_finite(stepper, record.time);
+      worst = worst_of(worst, std::abs(record.load / relaxed.load - 1.0));
+    }
+    report(std::string("relaxed start held, load vs E0 solution, ") +
+               (scheme == Scheme::paper ? "paper" : "linear"),
+           worst);
+    // Measured: <= 9.8e-12 (committed CG; the two solves stop within tol).
+    EXPECT_LT(worst, 1e-9);
+  }
+}
+
+// The recursion and the literal full sum are the same history (test_history.cpp);
+// run through the stepper they must give the same loads, areas and pressures.
+TEST(Stepper, RecursiveAndFullSumHistoriesGiveTheSameRun) {
+  const Eigen::Index n = 128;
+  const Vector heights = viscorough_test::rough_profile(n, 31u, 2, 16, 0.6) * 1.0e-6;
+  const Material material =
+      viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
+  std::vector<double> times, separations;
+  for (int k = 0; k < 40; ++k) {
+    times.push_back(0.005 * k);
+    separations.push_back(0.5e-6 *
+                          (1.0 - 0.3 * std::sin(2.0 * M_PI * times.back() / 0.1)));
+  }
+  for (Scheme scheme : {Scheme::paper, Scheme::linear}) {
+    Stepper recursive(heights, kLength, material, options_with(scheme, "recursive"));
+    Stepper full_sum(heights, kLength, material, options_with(scheme, "full-sum"));
+    recursive.reset(Start::virgin, Control::mean_gap, 0.0);
+    full_sum.reset(Start::virgin, Control::mean_gap, 0.0);
+    const auto a = recursive.run(times, Control::mean_gap, separations, {39});
+    const auto b = full_sum.run(times, Control::mean_gap, separations, {39});
+    double worst_load = 0.0;
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      worst_load = worst_of(worst_load, std::abs(a.load[k] / b.load[k] - 1.0));
+      EXPECT_EQ(a.contact_area[k], b.contact_area[k]) << "step " << k;
+    }
+    ASSERT_EQ(a.pressure.size(), 1u);
+    const double pressure =
+        viscorough_test::relative_max_difference(a.pressure[0], b.pressure[0]);
+    const std::string label = scheme == Scheme::paper ? "paper" : "linear";
+    report("recursive vs full-sum stepper: load, " + label, worst_load);
+    report("recursive vs full-sum stepper: last pressure, " + label, pressure);
+    // Measured: loads <= 4.6e-14, last pressure <= 1.3e-14. The histories differ
+    // by round-off (~1e-13, test_history.cpp); should that ever move a solve
+    // across its stopping test, the two could differ by up to what tol = 1e-12
+    // allows (~1e-11 in p, as the elastic test above), hence the bounds.
+    EXPECT_LT(worst_load, 1e-10) << label;
+    EXPECT_LT(pressure, 1e-9) << label;
+  }
+}
+
+// run() records what step() returns, and keeps the fields at the asked steps.
+TEST(Stepper, RunRecordsEveryStepAndKeepsAskedFields) {
+  const Eigen::Index n = 64;
+  const Vector heights = viscorough_test::sinusoid(n, 1.0e-5);
+  const Material material =
+      viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
+  const std::vector<double> times = {0.0, 0.01, 0.02, 0.03};
+  const std::vector<double> separations = {6e-6, 5e-6, 4e-6, 5e-6};
+  Stepper by_run(heights, kLength, material, options_with(Scheme::linear));
+  Stepper by_step(heights, kLength, material, options_with(Scheme::linear));
+  by_run.reset(Start::virgin, Control::mean_gap, 0.0);
+  by_step.reset(Start::virgin, Control::mean_gap, 0.0);
+  const auto record = by_run.run(times, Control::mean_gap, separations, {1, 3});
+  ASSERT_EQ(record.load.size(), times.size());
+  EXPECT_EQ(record.field_steps, (std::vector<std::size_t>{1, 3}));
+  ASSERT_EQ(record.pressure.size(), 2u);
+  ASSERT_EQ(record.displacement.size(), 2u);
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const StepRecord step = by_step.step(times[k], Control::mean_gap, separations[k]);
+    EXPECT_EQ(record.time[k], times[k]);
+    EXPECT_EQ(record.mean_gap[k], step.mean_gap);
+    EXPECT_EQ(record.load[k], step.load);
+    EXPECT_EQ(record.contact_area[k], step.contact_area);
+    if (k == 3) {
+      EXPECT_EQ(record.pressure[1], by_step.pressure());
+      EXPECT_EQ(record.displacement[1], by_step.displacement());
+    }
+  }
+  EXPECT_EQ(by_run.steps_taken(), times.size());
+}
+
+TEST(Stepper, TimesThatDoNotIncreaseThrow) {
+  const Vector heights = viscorough_test::sinusoid(64, 1.0e-5);
+  const Material material =
+      viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
+  Stepper stepper(heights, kLength, material, options_with(Scheme::linear));
+  stepper.reset(Start::virgin, Control::mean_gap, 0.0);
+  stepper.step(1.0, Control::mean_gap, 5e-6);
+  EXPECT_THROW(stepper.step(1.0, Control::mean_gap, 5e-6), std::invalid_argument);
+  EXPECT_THROW(stepper.step(0.5, Control::mean_gap, 5e-6), std::invalid_argument);
+  EXPECT_THROW(stepper.step(std::nan(""), Control::mean_gap, 5e-6),
+               std::invalid_argument);
+  EXPECT_THROW(stepper.step(2.0, Control::mean_gap, std::nan("")),
+               std::invalid_argument);
+  EXPECT_EQ(stepper.steps_taken(), 1u);
+  EXPECT_THROW(stepper.run({2.0, 1.5}, Control::mean_gap, {5e-6, 5e-6}, {}),
+               std::invalid_argument);
+  EXPECT_THROW(stepper.run({3.0}, Control::mean_gap, {5e-6, 5e-6}, {}),
+               std::invalid_argument);
+  EXPECT_THROW(viscorough::parse_start("warm"), std::invalid_argument);
+  EXPECT_EQ(viscorough::parse_start("relaxed"), Start::relaxed);
+  StepperOptions bad = options_with(Scheme::linear);
+  bad.solver = "newton";
+  EXPECT_THROW(Stepper(heights, kLength, material, bad), std::invalid_argument);
+}
+
+}  // namespace

@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 
 #include "viscorough/kernel.hpp"
+#include "viscorough/patch_preconditioner.hpp"
 
 namespace viscorough {
 
@@ -16,9 +17,16 @@ enum class Control {
   load,      ///< the load per unit length P (N/m) is given; s follows
 };
 
+/// Preconditioner of the mean-gap CG: "patch" (two-level, exact per contact
+/// patch + coarse patch levels; the default), "fft" (inverse kernel only) or
+/// "none" (plain projected CG, as Polonsky & Keer).
+enum class Preconditioner { patch, fft, none };
+Preconditioner parse_preconditioner(const std::string& name);
+
 struct SolverOptions {
   double tolerance = 1e-10;    ///< on the complementarity residual (see residual())
   int max_iterations = 20000;  ///< iteration cap; reaching it raises ConvergenceError
+  Preconditioner preconditioner = Preconditioner::patch;
 };
 
 /// A step problem solved to tolerance.
@@ -63,6 +71,9 @@ class ContactSolver {
   /// max(rms(h - mean h), |s|). Zero exactly at the solution.
   static double residual(const Vector& heights, const Vector& pressure, const Vector& gap,
                          double mean_gap);
+  /// The same with the gap scale max(rms(h - mean h), |s|) computed already.
+  static double residual_scaled(const Vector& pressure, const Vector& gap, double scale);
+  static double gap_scale(const Vector& heights, double mean_gap);
 
   const Kernel& kernel() const { return kernel_; }
   const SolverOptions& options() const { return options_; }
@@ -75,10 +86,10 @@ class ContactSolver {
 };
 
 /// Constrained conjugate gradient with FFT products, warm-started: the fast
-/// default. Mean-gap control: projected CG on the free set {p > 0 or g < 0}
-/// with the FFT-based preconditioner of Vollebregt (J. Comput. Phys. 2014,
-/// doi:10.1016/j.jcp.2014.01.028), the inverse kernel |q|/(2(1-nu^2)) applied
-/// on the free set. Load control: Polonsky & Keer (Wear 231, 1999).
+/// default. Mean-gap control: preconditioned projected CG on the free set
+/// {p > 0 or g < 0}, preconditioner per SolverOptions (after Vollebregt,
+/// J. Comput. Phys. 2014, doi:10.1016/j.jcp.2014.01.028: FFT inverse kernel and
+/// a coarse space). Load control: Polonsky & Keer (Wear 231, 1999).
 class ConjugateGradientSolver final : public ContactSolver {
  public:
   ConjugateGradientSolver(const Kernel& kernel, SolverOptions options);
@@ -91,14 +102,12 @@ class ConjugateGradientSolver final : public ContactSolver {
   void solve_load(const Vector& heights, double compliance, double load,
                   ContactSolution& solution);
 
+  PatchPreconditioner patch_preconditioner_;
   std::vector<double> inverse_coefficients_;  // 1/G_k, k = 0..N/2 (k = 0: 1/G_1)
   std::vector<double> scaled_inverse_;        // inverse_coefficients_ / compliance
-  std::vector<char> free_, previous_free_;
-  IndexList clipped_;
-  std::vector<double> clip_amounts_;
-  // A few clipped points are cheaper as kernel columns than as one more FFT;
-  // the gap is recomputed exactly now and then so round-off cannot build up.
-  std::size_t max_direct_corrections_ = 8;
+  std::vector<char> free_;
+  // The gap is updated as g -= step K d; recompute it exactly this often so
+  // that round-off cannot build up.
   int exact_gap_interval_ = 32;
   Vector direction_, response_, displacement_, residual_, preconditioned_;
 };

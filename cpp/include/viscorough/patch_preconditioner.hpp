@@ -1,0 +1,69 @@
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+
+#include "viscorough/kernel.hpp"
+
+namespace viscorough {
+
+/// A run of consecutive free elements [start, start + length), possibly
+/// wrapping around the period.
+struct Patch {
+  Eigen::Index start = 0;
+  Eigen::Index length = 0;
+  bool operator==(const Patch& other) const {
+    return start == other.start && length == other.length;
+  }
+};
+
+/// Runs of consecutive true entries of `mask` on the periodic grid.
+std::vector<Patch> find_patches(const std::vector<char>& mask);
+
+/// @brief Two-level additive Schwarz preconditioner for c [G]_FF on a free set
+/// F made of contact patches:
+///   M r = sum_a R_a' K_aa^-1 R_a r  +  Z E^-1 Z' r,   E = Z' K Z,
+/// exact dense (Cholesky) solves on each patch up to `max_local_size` elements,
+/// the FFT inverse kernel |q| / (2 (1 - nu^2) c) on longer patches (Vollebregt,
+/// J. Comput. Phys. 2014), and a coarse space Z of patch indicators for the
+/// long-range coupling of the patches through the kernel.
+class PatchPreconditioner {
+ public:
+  explicit PatchPreconditioner(const Kernel& kernel, Eigen::Index max_local_size = 2048,
+                               std::size_t max_coarse_size = 512);
+
+  /// Rebuild for this free set and compliance if either changed. Returns true
+  /// when the operator changed (conjugate directions must restart).
+  bool update(const std::vector<char>& free, double compliance);
+
+  /// out = M in; `in` is zero outside the free set, so is `out`.
+  void apply(const Vector& in, Vector& out);
+
+  std::size_t patch_count() const { return patches_.size(); }
+
+  /// sum of influence g(i - j) over i in [row_start, row_end), j in
+  /// [col_start, col_end) (indices may run past N: the grid is periodic).
+  double block_sum(Eigen::Index row_start, Eigen::Index row_end, Eigen::Index col_start,
+                   Eigen::Index col_end) const;
+
+ private:
+  const Kernel& kernel_;
+  Eigen::Index max_local_size_;
+  std::size_t max_coarse_size_;
+  double compliance_ = 0.0;
+  std::vector<Patch> patches_;
+  std::vector<Eigen::LLT<Eigen::MatrixXd>> local_;  // empty factor: FFT-preconditioned
+  std::vector<bool> local_exact_;
+  std::vector<std::pair<std::size_t, std::size_t>> groups_;  // coarse vectors
+  Eigen::LLT<Eigen::MatrixXd> coarse_;
+  bool coarse_ok_ = false;
+  bool any_long_ = false;
+  std::vector<long double> double_prefix_;  // D(k) = sum_{m<k} sum_{l<m} g(l)
+  Eigen::Index prefix_offset_ = 0;
+  std::vector<double> fft_multiplier_, inverse_coefficients_;
+  Vector scratch_in_, scratch_out_, coarse_rhs_, local_scratch_;
+};
+
+}  // namespace viscorough
