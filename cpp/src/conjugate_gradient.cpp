@@ -1,8 +1,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <cstdio>
-#include <cstdlib>
 
 #include "viscorough/contact_solver.hpp"
 
@@ -46,11 +44,12 @@ void ConjugateGradientSolver::solve(const Vector& heights, double compliance,
 
 // Minimise 1/2 p'Kp - (h - s)'p over p >= 0, K = c G; the gradient is the gap
 // g. MPRGP (Dostal & Schoeberl, Comput. Optim. Appl. 30, 2005,
-// doi:10.1007/s10589-005-4559-3): preconditioned CG inside the face {p > 0},
-// stopped at its boundary and followed by a projected gradient step
-// (expansion), and proportioning steps that let interpenetrating points in
-// when their chopped gradient dominates. Every step keeps p feasible, so the
-// gap is updated exactly as g -= step K d, with no FFT for the projection.
+// doi:10.1007/s10589-005-4559-3): preconditioned CG inside the face {p > 0};
+// a step that would leave the face is taken whole and projected (expansion);
+// proportioning steps let interpenetrating points in when their chopped
+// gradient dominates. CG and proportioning steps keep p feasible, so the gap
+// is updated as g -= step K d with no extra FFT; after a projection it is
+// recomputed.
 void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compliance,
                                              double mean_gap,
                                              ContactSolution& solution) {
@@ -60,13 +59,8 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
   for (std::size_t k = 0; k < scaled_inverse_.size(); ++k) {
     scaled_inverse_[k] = inverse_coefficients_[k] / compliance;
   }
-  double largest_coefficient = 0.0;
-  for (double coefficient : kernel_.coefficients()) {
-    largest_coefficient = std::max(largest_coefficient, coefficient);
-  }
-  // Fixed expansion step, in (0, 2/||K||]; ||K|| = c max_k G_k (circulant).
-  const double expansion_step = 1.9 / (compliance * largest_coefficient);
-  // Gamma of MPRGP: proportioning when ||chopped|| > Gamma ||free gradient||.
+  // Gamma of MPRGP: proportioning when ||chopped|| > Gamma ||free gradient||
+  // (Gamma = 0.5 and 2 measured no better than 1 on the paper's base case).
   const double proportioning_ratio = 1.0;
 
   auto exact_gap = [&]() {
@@ -131,7 +125,9 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
       --iteration;
       continue;
     }
-    if (iteration >= options_.max_iterations) fail("cg", res, iteration);
+    if (iteration >= options_.max_iterations || !std::isfinite(res)) {
+      fail("cg", res, iteration);
+    }
 
     bool projected = false;
     if (chopped_norm2 > proportioning_ratio * proportioning_ratio * free_norm2) {
@@ -170,12 +166,12 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
           continue;
         }
       } else {
-        // Expansion: to the face boundary, then a fixed projected gradient step.
-        p.noalias() -= feasible_step * direction_;
-        g.noalias() -= feasible_step * response_;
-        for (Eigen::Index i = 0; i < n; ++i) {
-          p[i] = p[i] > 0.0 ? std::max(p[i] - expansion_step * g[i], 0.0) : 0.0;
-        }
+        // Expansion: the whole CG step, projected on p >= 0, so that every
+        // point the step drives negative leaves the face at once. MPRGP's
+        // fixed step 2/||K|| along the free gradient instead took 785
+        // iterations for a cold solve of the paper's base case (N = 16384)
+        // where this takes 58, and 36 against 30 per warm time step.
+        p = (p - cg_step * direction_).cwiseMax(0.0);
         projected = true;
       }
     }

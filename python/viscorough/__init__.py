@@ -10,7 +10,20 @@ from .dimensionless import DimensionlessResult, dimensionless
 from .laws import LoadHistory, SeparationHistory, SinusoidalSeparation
 from .material import Material
 from .profile import Profile
+from .self_affine import self_affine_profile
 from .simulate import ConvergenceError, ElasticSolution, Result, elastic_contact, simulate
+
+
+
+def __getattr__(name):
+    # Submodules that pull in heavy dependencies (matplotlib, dask, xarray)
+    # load on first use: `vr.figures.hysteresis_loops(...)`.
+    if name in ("figures", "study", "store", "execution", "report", "search", "cli"):
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 try:
     __version__ = _version("viscorough")
@@ -19,6 +32,7 @@ except PackageNotFoundError:  # running from a source tree
 
 __all__ = [
     "Profile",
+    "self_affine_profile",
     "Material",
     "SinusoidalSeparation",
     "SeparationHistory",

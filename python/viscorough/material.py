@@ -81,6 +81,8 @@ class Material:
     @classmethod
     def elastic(cls, E: float, nu: float = 0.5) -> "Material":
         """A purely elastic solid of Young's modulus E."""
+        if not (np.isfinite(E) and E > 0):
+            raise ValueError(f"E must be finite and > 0 (Pa), got {E}")
         return cls(E0=E, nu=nu)
 
     @property

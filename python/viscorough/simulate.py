@@ -169,6 +169,24 @@ def elastic_contact(
     )
 
 
+def _check_keep_fields(keep_fields, periodic_grid: bool):
+    """keep_fields checked before anything is computed: None, a choice, or 1D times."""
+    if keep_fields is None:
+        return None
+    if isinstance(keep_fields, str):
+        _check_choice("keep_fields", keep_fields, ("all", "last-cycle"))
+        if keep_fields == "last-cycle" and not periodic_grid:
+            raise ValueError("keep_fields='last-cycle' needs a periodic law on the "
+                             "default time grid (times=None)")
+        return keep_fields
+    wanted = np.atleast_1d(np.asarray(keep_fields, dtype=float))
+    if wanted.ndim != 1 or not np.all(np.isfinite(wanted)):
+        raise ValueError("keep_fields must be None, 'all', 'last-cycle' or 1D times")
+    if periodic_grid and np.any(wanted < 0):
+        raise ValueError("keep_fields times must be >= 0 (the law starts at t = 0)")
+    return wanted
+
+
 def _keep_indices(keep_fields, times: np.ndarray, last_cycle: Optional[slice]):
     """Global step indices whose fields are kept."""
     if keep_fields is None:
@@ -250,6 +268,7 @@ def simulate(
             raise ValueError(f"max_cycles must be >= 2, got {max_cycles}")
     else:
         times = law.default_times()
+    keep_fields = _check_keep_fields(keep_fields, steps_per_cycle_used is not None)
 
     stepper = _core.Stepper(
         profile.heights, profile.length, material.to_core(), scheme=scheme,
@@ -318,6 +337,12 @@ def simulate(
     )
 
 
+def _drop_fields(record: dict, keep_last: bool) -> None:
+    rows = slice(-1, None) if keep_last else slice(0, 0)
+    for key in ("pressure", "displacement", "field_steps"):
+        record[key] = record[key][rows]
+
+
 def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fields):
     """Cycle after cycle until W changes by < steady_tol (relative) between cycles.
 
@@ -326,7 +351,12 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
     """
     chunks = []
     first = np.zeros(1)
-    chunks.append((first, run_chunk(first, np.zeros(0, dtype=int))))
+    # The step at t = 0 opens the first cycle: its fields are wanted for "all",
+    # for "last-cycle" (until a later cycle completes) and for times <= dt/2.
+    keep_first = isinstance(keep_fields, str) or (
+        keep_fields is not None and np.any(keep_fields <= dt / 2)
+    )
+    chunks.append((first, run_chunk(first, np.zeros(int(keep_first), dtype=int))))
     works = []
     previous_tail = (chunks[0][1]["load"][-1], chunks[0][1]["mean_gap"][-1])
     for cycle in range(max_cycles):
@@ -342,12 +372,12 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
                             & (wanted <= cycle_times[-1] + dt / 2)]
             keep = np.unique(np.abs(cycle_times[None, :] - inside[:, None]).argmin(1))
         record = run_chunk(cycle_times, keep)
-        if keep_fields == "last-cycle" and len(chunks) > 1:
-            # Only the final cycle's fields are wanted: drop the previous cycle's.
-            _, previous = chunks[-1]
-            previous["pressure"] = np.zeros((0, previous["pressure"].shape[-1]))
-            previous["displacement"] = np.zeros((0, previous["pressure"].shape[-1]))
-            previous["field_steps"] = np.zeros(0, dtype=np.uint64)
+        if isinstance(keep_fields, str) and keep_fields == "last-cycle":
+            # Only the final cycle's fields are wanted, both ends included (as in
+            # Result.cycle_slices): keep the previous chunk's last step only.
+            for _, older in chunks[:-1]:
+                _drop_fields(older, keep_last=False)
+            _drop_fields(chunks[-1][1], keep_last=True)
         chunks.append((cycle_times, record))
         load = np.concatenate([[previous_tail[0]], record["load"]])
         separation = np.concatenate([[previous_tail[1]], record["mean_gap"]])

@@ -1,0 +1,75 @@
+"""Shared fixtures: a small seeded rough profile (sum of cosines, DESIGN.md §6).
+
+Deliberately independent of the package's own profile generator, so that the
+solver tests do not rest on it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import viscorough as vr
+
+
+def rough_heights(
+    n_points: int = 512,
+    h_rms: float = 1.0,
+    hurst: float = 0.6,
+    k_min: int = 4,
+    k_max: int | None = None,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Samples of h(x) = sum_k A_k cos(2 pi k x / lambda + phi_k) at x_i = i/n.
+
+    A_k ∝ k^-(H + 1/2) for k_min <= k <= k_max (default n_points // 16, i.e. 16
+    points on the shortest wavelength), phases uniform in [-pi, pi) from `seed`,
+    amplitudes scaled so that the rms height is h_rms. Returns (heights, A).
+    """
+    if k_max is None:
+        k_max = n_points // 16
+    k = np.arange(k_min, k_max + 1)
+    amplitudes = k ** -(hurst + 0.5)
+    amplitudes *= h_rms / np.sqrt(np.sum(amplitudes**2) / 2.0)
+    phases = np.random.default_rng(seed).uniform(-np.pi, np.pi, k.size)
+    x = np.arange(n_points) / n_points
+    heights = np.cos(2.0 * np.pi * np.outer(x, k) + phases) @ amplitudes
+    return heights, amplitudes
+
+
+def period_for_slope(amplitudes: np.ndarray, k_min: int, m2: float) -> float:
+    """Period lambda giving mean square slope m2 = sum A_k^2 (2 pi k / lambda)^2 / 2."""
+    k = np.arange(k_min, k_min + amplitudes.size)
+    return 2.0 * np.pi * np.sqrt(np.sum(amplitudes**2 * k**2) / 2.0 / m2)
+
+
+def make_rough_profile(
+    n_points: int = 512,
+    h_rms: float = 4.5e-6,
+    m2: float = 4.5e-4,
+    hurst: float = 0.6,
+    k_min: int = 4,
+    k_max: int | None = None,
+    seed: int = 0,
+) -> vr.Profile:
+    """A seeded rough vr.Profile with the given rms height (m) and mean square slope."""
+    heights, amplitudes = rough_heights(n_points, h_rms, hurst, k_min, k_max, seed)
+    return vr.Profile(heights, period_for_slope(amplitudes, k_min, m2))
+
+
+@pytest.fixture
+def rough_profile() -> vr.Profile:
+    """256 points, h_rms = 4.5 um, m2 = 4.5e-4 (paper's base profile, DESIGN.md §7)."""
+    return make_rough_profile(n_points=256)
+
+
+def paper_material(**overrides) -> vr.Material:
+    """The paper's standard linear solid (DESIGN.md §7)."""
+    values = dict(E0=1e6, E_inf=1e7, tau=0.1, nu=0.5)
+    values.update(overrides)
+    return vr.Material.standard_linear_solid(**values)
+
+
+@pytest.fixture
+def material() -> vr.Material:
+    return paper_material()

@@ -1,0 +1,190 @@
+"""simulate(): the time grid, the steady state, the Result arrays and fields.
+
+Truths: a much longer run for the steady state; the contact conditions
+(p ≥ 0, g = s − h + u ≥ 0, p g = 0, mean u = 0) and the load a Σ p for the kept
+fields; the rigid profile clear of the body (s > max h) for zero contact; the
+elastic E0 solution for the relaxed start at a constant separation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import viscorough as vr
+from conftest import make_rough_profile, paper_material
+
+STEPS = 16
+
+
+@pytest.fixture(scope="module")
+def profile():
+    return make_rough_profile(256)
+
+
+def paper_law(profile, omega=6.8):
+    return vr.SinusoidalSeparation.from_dimensionless(0.35, 0.035, omega,
+                                                      profile.h_rms, 0.1)
+
+
+# --- the steady state -----------------------------------------------------------------
+
+
+# Measured: relative change of W between the last two cycles at stop, and the
+# drift of W from there to 30 cycles later, at steady_tol 1e-3 / 1e-4 / 1e-6
+# (32 steps per cycle, both starts): Ω = 6.8 stops after 3-6 cycles, drift
+# <= 1.7e-5 / 1.1e-6 / 9.4e-9; Ω = 30 after 6-15 cycles, drift <= 5.7e-4 /
+# 5.3e-5 / 8.6e-7, i.e. at most 0.6 steady_tol (W converges geometrically,
+# ratio ~0.45 per cycle at Ω = 30).
+@pytest.mark.parametrize("start", ["virgin", "relaxed"])
+@pytest.mark.parametrize("omega, steady_tol", [(6.8, 1e-4), (30.0, 1e-4), (30.0, 1e-6)])
+def test_cycles_none_reaches_the_steady_state(profile, omega, steady_tol, start):
+    law = paper_law(profile, omega)
+    result = vr.simulate(profile, paper_material(), law, steps_per_cycle=32,
+                         cycles=None, steady_tol=steady_tol, start=start)
+    works = result.dissipated_work()
+    cycles = result.cycles
+    assert cycles >= 2 and works.size == cycles
+    assert result.time.size == 32 * cycles + 1
+    grid = law.period / 32 * np.arange(result.time.size)
+    np.testing.assert_allclose(result.time, grid, rtol=1e-13, atol=0)
+    # It stopped at the first cycle that met the criterion.
+    changes = np.abs(np.diff(works)) / np.abs(works[1:])
+    assert changes[-1] <= steady_tol
+    assert np.all(changes[:-1] > steady_tol)
+    # A fixed-cycle run is the same computation (measured: identical; 20 tol of
+    # slack should FFTW pick another plan), and later cycles stay put.
+    longer = vr.simulate(profile, paper_material(), law, steps_per_cycle=32,
+                         cycles=cycles + 30, start=start)
+    np.testing.assert_allclose(longer.load[: result.load.size], result.load, rtol=2e-9)
+    steady = longer.dissipated_work()[-1]
+    assert works[-1] == pytest.approx(steady, rel=2 * steady_tol)
+
+
+def test_no_steady_state_within_max_cycles_raises(profile):
+    with pytest.raises(vr.ConvergenceError) as caught:
+        vr.simulate(profile, paper_material(), paper_law(profile, 30.0),
+                    steps_per_cycle=STEPS, cycles=None, steady_tol=1e-9, max_cycles=3)
+    assert caught.value.residual > 1e-9
+
+
+# --- arrays and fields ----------------------------------------------------------------
+
+
+def check_fields(result, profile, steps):
+    """Kept fields against the per-step arrays and the contact conditions."""
+    a = profile.spacing
+    for row, step in enumerate(steps):
+        p = result.pressure[row]
+        u = result.displacement[row]
+        s = result.separation[step]
+        gap = s - profile.heights + u
+        scale = profile.h_rms
+        assert np.all(p >= 0)
+        # tol = 1e-10 bounds the rms complementarity residual relative to h_rms;
+        # measured max |g| on the contact 4.3e-10 h_rms, min g -4.3e-10 h_rms,
+        # |mean u| 2.4e-17 h_rms.
+        assert np.max(np.abs(gap[p > 0])) < 1e-8 * scale
+        assert np.min(gap) > -1e-8 * scale
+        assert abs(np.mean(u)) < 1e-12 * scale
+        assert a * p.sum() == pytest.approx(result.load[step], rel=1e-12)
+        assert a * np.count_nonzero(p > 0) == result.contact_area[step]
+
+
+@pytest.mark.parametrize("cycles", [3, None])
+def test_result_arrays_and_all_fields(profile, cycles):
+    result = vr.simulate(profile, paper_material(), paper_law(profile),
+                         steps_per_cycle=STEPS, cycles=cycles, keep_fields="all")
+    steps = result.time.size
+    assert steps == STEPS * result.cycles + 1
+    for name in ("time", "separation", "load", "contact_area", "contact_fraction",
+                 "iterations", "residual"):
+        array = getattr(result, name)
+        assert isinstance(array, np.ndarray) and array.shape == (steps,), name
+    assert result.pressure.shape == result.displacement.shape == (steps, profile.size)
+    np.testing.assert_array_equal(result.field_times, result.time)
+    np.testing.assert_allclose(result.separation, result.law(result.time), rtol=1e-14)
+    assert np.all(result.residual <= 1e-10)
+    assert np.all(result.iterations >= 0)
+    assert len(result.dissipated_work()) == result.cycles
+    check_fields(result, profile, range(steps))
+
+
+@pytest.mark.parametrize("cycles", [3, None])
+def test_last_cycle_fields(profile, cycles):
+    result = vr.simulate(profile, paper_material(), paper_law(profile),
+                         steps_per_cycle=STEPS, cycles=cycles, keep_fields="last-cycle")
+    last = result.last_cycle()
+    # Both ends of the last cycle, as Result.cycle_slices() counts them.
+    np.testing.assert_array_equal(result.field_times, result.time[last])
+    assert result.pressure.shape == (STEPS + 1, profile.size)
+    check_fields(result, profile, np.arange(result.time.size)[last])
+
+
+@pytest.mark.parametrize("cycles", [3, None])
+def test_fields_at_requested_times(profile, cycles):
+    law = paper_law(profile)
+    dt = law.period / STEPS
+    wanted = [0.0, 2.4 * dt, 7.6 * dt, 2 * law.period]
+    result = vr.simulate(profile, paper_material(), law, steps_per_cycle=STEPS,
+                         cycles=cycles, keep_fields=wanted)
+    nearest = [0, 2, 8, 2 * STEPS]
+    np.testing.assert_allclose(result.field_times, result.time[nearest], rtol=1e-14)
+    check_fields(result, profile, nearest)
+
+
+def test_no_fields_by_default(profile):
+    result = vr.simulate(profile, paper_material(), paper_law(profile),
+                         steps_per_cycle=STEPS, cycles=1)
+    assert result.pressure.shape == result.displacement.shape == (0, profile.size)
+    assert result.field_times.size == 0
+
+
+def test_piecewise_linear_law_runs_on_its_knots(profile):
+    knots = np.array([0.0, 0.01, 0.03, 0.04])
+    law = vr.SeparationHistory(knots, profile.h_rms * np.array([0.5, 0.4, 0.45, 0.3]))
+    result = vr.simulate(profile, paper_material(), law)
+    np.testing.assert_array_equal(result.time, knots)
+    np.testing.assert_allclose(result.separation, law.separations, rtol=1e-14)
+    with pytest.raises(ValueError, match="cycles are defined only"):
+        result.dissipated_work()
+
+
+# --- contact fraction -----------------------------------------------------------------
+
+
+def test_contact_fraction(profile):
+    result = vr.simulate(profile, paper_material(), paper_law(profile),
+                         steps_per_cycle=STEPS, cycles=1, keep_fields="all")
+    np.testing.assert_array_equal(result.contact_fraction,
+                                  result.contact_area / profile.length)
+    counted = np.count_nonzero(result.pressure > 0, axis=1) / profile.size
+    np.testing.assert_allclose(result.contact_fraction, counted, rtol=1e-14)
+    assert np.all((result.contact_fraction > 0) & (result.contact_fraction < 1))
+
+
+def test_no_contact_when_the_profile_is_clear_of_the_body(profile):
+    # s > max h: the undeformed gap s − h is positive everywhere, so p = 0.
+    clear = 1.01 * profile.heights.max()
+    law = vr.SinusoidalSeparation(mean=clear + 1e-7, amplitude=1e-7, omega=68.0)
+    result = vr.simulate(profile, paper_material(), law, steps_per_cycle=STEPS,
+                         cycles=1)
+    assert np.all(result.load == 0) and np.all(result.contact_fraction == 0)
+    np.testing.assert_array_equal(result.dissipated_work(), [0.0])
+
+
+# --- the start ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("scheme", ["paper", "linear"])
+def test_relaxed_start_is_the_long_hold_state(profile, scheme):
+    # At constant s after a relaxed start nothing moves: P is the elastic E0
+    # load throughout (measured: identical; the warm start is already solved).
+    s0 = 0.5 * profile.h_rms
+    law = vr.SeparationHistory([0.0, 0.05], [s0, s0])
+    material = paper_material()
+    result = vr.simulate(profile, material, law, times=np.linspace(0, 0.05, 11),
+                         scheme=scheme, start="relaxed")
+    elastic = vr.elastic_contact(profile, E=material.E0, nu=material.nu, separation=s0)
+    np.testing.assert_allclose(result.load, elastic.load, rtol=1e-8)
+    np.testing.assert_array_equal(result.contact_area, elastic.contact_area)
