@@ -1,5 +1,6 @@
 #include "viscorough/fft_plan.hpp"
 
+#include <cstdlib>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -11,6 +12,23 @@ namespace {
 std::mutex& planner_mutex() {
   static std::mutex mutex;
   return mutex;
+}
+
+// FFTW_ESTIMATE by default: the same plan, hence the same round-off, in every
+// process, so a study gives identical numbers on a pool, a cluster or in a
+// rerun. VISCOROUGH_FFTW_PLANNER=measure times candidate plans instead
+// (faster transforms, plan choice and so last digits may differ per process).
+unsigned planner_flags() {
+  const char* choice = std::getenv("VISCOROUGH_FFTW_PLANNER");
+  if (choice == nullptr || std::string(choice).empty() ||
+      std::string(choice) == "estimate") {
+    return FFTW_ESTIMATE;
+  }
+  if (std::string(choice) == "measure") return FFTW_MEASURE;
+  if (std::string(choice) == "patient") return FFTW_PATIENT;
+  throw std::invalid_argument(
+      "VISCOROUGH_FFTW_PLANNER must be 'estimate', 'measure' or 'patient', got '" +
+      std::string(choice) + "'");
 }
 }  // namespace
 
@@ -25,11 +43,12 @@ FftPlan::FftPlan(std::size_t size) : size_(size) {
   if (real_ == nullptr || spectrum_ == nullptr) {
     throw std::bad_alloc();
   }
-  // MEASURE overwrites the buffers while planning; they hold nothing yet.
-  forward_plan_ = fftw_plan_dft_r2c_1d(static_cast<int>(size_), real_, spectrum_,
-                                       FFTW_MEASURE);
-  backward_plan_ = fftw_plan_dft_c2r_1d(static_cast<int>(size_), spectrum_, real_,
-                                        FFTW_MEASURE);
+  // Planning may overwrite the buffers; they hold nothing yet.
+  const unsigned flags = planner_flags();
+  forward_plan_ =
+      fftw_plan_dft_r2c_1d(static_cast<int>(size_), real_, spectrum_, flags);
+  backward_plan_ =
+      fftw_plan_dft_c2r_1d(static_cast<int>(size_), spectrum_, real_, flags);
   if (forward_plan_ == nullptr || backward_plan_ == nullptr) {
     throw std::runtime_error("FftPlan: FFTW could not make a plan");
   }

@@ -85,7 +85,9 @@ class _PiecewiseLinear:
 
     def __call__(self, t) -> np.ndarray:
         t = np.asarray(t, dtype=float)
-        if np.any(t < self.times[0]) or np.any(t > self.times[-1]):
+        # Round-off overshoot (e.g. T * k / n) is inside; anything more is not.
+        slack = 1e-12 * (self.times[-1] - self.times[0])
+        if np.any(t < self.times[0] - slack) or np.any(t > self.times[-1] + slack):
             raise ValueError(
                 f"times must lie in [{self.times[0]}, {self.times[-1]}], the range "
                 f"where the {self._value_name} are given"

@@ -9,9 +9,11 @@ namespace viscorough {
 
 /// @brief A real-to-complex / complex-to-real FFTW plan pair for one grid size.
 ///
-/// The plans are made once (FFTW_MEASURE, with the process-wide wisdom reused)
-/// and executed on the plan's own aligned buffers, so no allocation happens
-/// while solving. Not thread-safe: give each thread its own FftPlan.
+/// The plans are made once per object (FFTW_ESTIMATE unless the environment
+/// variable VISCOROUGH_FFTW_PLANNER says "measure" or "patient"; FFTW keeps the
+/// wisdom in the process, so later plans of a size are instant) and executed on
+/// the plan's own aligned buffers, so no allocation happens while solving.
+/// Not thread-safe: give each thread its own FftPlan.
 class FftPlan {
  public:
   /// @param size number of real samples N (>= 2)
