@@ -28,6 +28,7 @@ ConvergenceError = _core.ConvergenceError
 
 SCHEMES = ("paper", "linear")
 SOLVERS = ("cg", "active-set")
+PRECONDITIONERS = ("patch", "fft", "none")
 HISTORIES = ("recursive", "full-sum")
 STARTS = ("virgin", "relaxed")
 
@@ -114,11 +115,15 @@ class ElasticSolution:
     residual: float
 
 
-def _solver_options(tol: float, max_iterations: int):
+def _solver_options(tol: float, max_iterations: int, preconditioner: str = "patch"):
     _check_tolerance("tol", tol)
     if int(max_iterations) < 1:
         raise ValueError(f"max_iterations must be >= 1, got {max_iterations}")
-    return _core.SolverOptions(tolerance=float(tol), max_iterations=int(max_iterations))
+    _check_choice("preconditioner", preconditioner, PRECONDITIONERS)
+    return _core.SolverOptions(
+        tolerance=float(tol), max_iterations=int(max_iterations),
+        preconditioner=preconditioner,
+    )
 
 
 def elastic_contact(
@@ -130,6 +135,7 @@ def elastic_contact(
     solver: str = "cg",
     tol: float = 1e-10,
     max_iterations: int = 20000,
+    preconditioner: str = "patch",
 ) -> ElasticSolution:
     """Contact of the rigid profile on an elastic half-plane (modulus E, Pa).
 
@@ -147,7 +153,7 @@ def elastic_contact(
         if not (np.isfinite(load) and load > 0):
             raise ValueError(f"load must be > 0 (N/m), got {load}")
         control, value = _core.Control.load, float(load)
-    options = _solver_options(tol, max_iterations)
+    options = _solver_options(tol, max_iterations, preconditioner)
     out = _core.solve_contact(
         profile.heights, profile.length, material.nu, 1.0 / material.E0, control,
         value, solver, options,
@@ -223,6 +229,7 @@ def simulate(
     keep_fields=None,
     max_cycles: int = 200,
     max_iterations: int = 20000,
+    preconditioner: str = "patch",
 ) -> Result:
     """Step the viscoelastic contact through the law (DESIGN.md section 3).
 
@@ -233,6 +240,10 @@ def simulate(
 
     keep_fields: None, "all", "last-cycle", or times at which p(x) and u(x) are
     kept (the nearest steps).
+
+    preconditioner (solver="cg" under separation control): "patch" (two-level:
+    exact per contact patch plus patch levels; the default), "fft" (inverse
+    kernel) or "none" (plain projected CG).
     """
     if not isinstance(profile, Profile):
         raise TypeError("profile must be a viscorough.Profile")
@@ -246,7 +257,7 @@ def simulate(
     _check_choice("history", history, HISTORIES)
     _check_choice("start", start, STARTS)
     _check_tolerance("steady_tol", steady_tol)
-    options = _solver_options(tol, max_iterations)
+    options = _solver_options(tol, max_iterations, preconditioner)
     control = _core.Control.load if law.control == "load" else _core.Control.mean_gap
 
     steps_per_cycle_used = None
