@@ -1,1 +1,522 @@
-int main() { return 0; }
+// Standalone benchmark of the viscorough core (issue 4, "Benchmarks").
+//
+// Times, at N in {4096, 16384, 65536} (--quick: 4096 and 16384, fewer
+// repetitions): an FFT pair (Kernel::apply), one CG iteration, a cold elastic
+// solve, a warm viscoelastic step inside a steady-state cycle, the history
+// update at step 10 and at step 10^4 (and the full sum of paper Eq. 14 for
+// contrast), the dense active-set solve (N <= 4096) and the paper's base case
+// to steady state. Google Benchmark reports medians over repetitions; a
+// summary table with iterations per step and the derived ratios
+// follows. Any --benchmark_* flag is passed on (e.g. --benchmark_filter=fft).
+// Times are process CPU times (the code is single-threaded and the machine may
+// be shared); Google Benchmark's table shows the wall time beside them.
+//
+// The problem is the paper's base case (DESIGN.md section 7): E0 = 1e6 Pa,
+// E_inf = 1e7 Pa, tau = 0.1 s, nu = 0.5; s~(t~) = 0.35 - 0.035 sin(6.8 t~);
+// a self-affine profile with h_rms = 4.5 um, m2 = 4.5e-4, H = 0.6, N0 = 4 and
+// 128 scales (section 6), sampled on N points.
+
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "viscorough/contact_solver.hpp"
+#include "viscorough/fft_plan.hpp"
+#include "viscorough/history.hpp"
+#include "viscorough/kernel.hpp"
+#include "viscorough/material.hpp"
+#include "viscorough/stepper.hpp"
+
+namespace {
+
+using viscorough::Control;
+using viscorough::Vector;
+
+// ---- The paper's base case ---------------------------------------------------
+constexpr double kRubberyModulus = 1e6;  // E0 (Pa)
+constexpr double kGlassyModulus = 1e7;   // E_inf (Pa)
+constexpr double kRelaxationTime = 0.1;  // tau (s)
+constexpr double kPoissonRatio = 0.5;
+constexpr double kHeightRms = 4.5e-6;      // h_rms (m)
+constexpr double kSlopeVariance = 4.5e-4;  // m2
+constexpr double kHurst = 0.6;
+constexpr int kRolloff = 4;              // N0: longest wavelength lambda / N0
+constexpr int kScales = 128;             // shortest wavelength lambda / (N0 * 128)
+constexpr double kMeanGap = 0.35;        // s~0
+constexpr double kGapAmplitude = 0.035;  // Delta s~ = 0.1 s~0
+constexpr double kOmega = 6.8;           // Omega = omega tau
+constexpr int kStepsPerCycle = 64;
+constexpr double kTolerance = 1e-10;
+constexpr double kSteadyTolerance = 1e-4;  // relative change of W between cycles
+constexpr int kMaxCycles = 50;
+constexpr std::uint64_t kSeed = 1;
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct RoughProfile {
+  Vector heights;  // h(x_i), x_i = i a (m), zero mean
+  double length;   // lambda (m)
+};
+
+// splitmix64 (Steele, Lea & Flood 2014): tiny, and the same stream is easy to
+// reproduce in bench/compare.py, so both programs solve the same profile.
+double next_uniform(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;  // [0, 1)
+}
+
+// DESIGN.md section 6 (paper Eqs. 8-11): h(x) = sum_{k=N0}^{N0 N} A_k cos(k q x
+// + phi_k), A_k = c k^-(H + 1/2), phi_k uniform in [-pi, pi); c from
+// h_rms^2 = sum A_k^2 / 2 and q = 2 pi / lambda from m2 = sum A_k^2 (k q)^2 / 2.
+// Synthesised by one inverse real FFT (X_k = A_k e^{i phi_k} / 2).
+RoughProfile self_affine_profile(std::size_t points) {
+  const int lowest = kRolloff, highest = kRolloff * kScales;
+  double power_sum = 0.0, slope_sum = 0.0;
+  for (int k = lowest; k <= highest; ++k) {
+    power_sum += std::pow(k, -(2.0 * kHurst + 1.0));
+    slope_sum += std::pow(k, 1.0 - 2.0 * kHurst);
+  }
+  const double scale = std::sqrt(2.0 * kHeightRms * kHeightRms / power_sum);
+  const double wavenumber =
+      std::sqrt(2.0 * kSlopeVariance / (scale * scale * slope_sum));
+
+  viscorough::FftPlan plan(points);
+  std::complex<double>* spectrum = plan.spectrum_buffer();
+  std::fill(spectrum, spectrum + plan.modes(), std::complex<double>(0.0, 0.0));
+  std::uint64_t state = kSeed;
+  for (int k = lowest; k <= highest; ++k) {
+    const double phase = -kPi + 2.0 * kPi * next_uniform(state);
+    spectrum[k] = std::polar(0.5 * scale * std::pow(k, -(kHurst + 0.5)), phase);
+  }
+  plan.backward();
+  RoughProfile profile{Vector(static_cast<Eigen::Index>(points)),
+                       2.0 * kPi / wavenumber};
+  std::copy(plan.real_buffer(), plan.real_buffer() + points, profile.heights.data());
+  profile.heights.array() -= profile.heights.mean();
+  return profile;
+}
+
+const RoughProfile& profile_for(std::size_t points) {
+  static std::map<std::size_t, RoughProfile> cache;
+  auto found = cache.find(points);
+  if (found == cache.end()) {
+    found = cache.emplace(points, self_affine_profile(points)).first;
+  }
+  return found->second;
+}
+
+viscorough::Material base_material() {
+  return viscorough::standard_linear_solid(kRubberyModulus, kGlassyModulus,
+                                           kRelaxationTime, kPoissonRatio);
+}
+
+double cycle_period() { return 2.0 * kPi * kRelaxationTime / kOmega; }
+
+// Paper Eq. 12 in SI units: s(t) = h_rms (s~0 - Delta s~ sin(Omega t / tau)).
+double prescribed_gap(double time) {
+  return kHeightRms *
+         (kMeanGap - kGapAmplitude * std::sin(kOmega * time / kRelaxationTime));
+}
+
+// The base case stepped cycle after cycle from the virgin body; keeps the work
+// W = closed integral of P d(-s) (trapezoid, DESIGN.md section 5) of the cycle.
+class CycleRunner {
+ public:
+  CycleRunner(std::size_t points, int steps_per_cycle,
+              viscorough::StepperOptions options)
+      : stepper_(profile_for(points).heights, profile_for(points).length,
+                 base_material(), std::move(options)),
+        steps_per_cycle_(steps_per_cycle),
+        time_step_(cycle_period() / steps_per_cycle) {
+    stepper_.reset(viscorough::Start::virgin, Control::mean_gap, prescribed_gap(0.0));
+    const viscorough::StepRecord first =
+        stepper_.step(0.0, Control::mean_gap, prescribed_gap(0.0));
+    previous_load_ = first.load;
+    previous_gap_ = first.mean_gap;
+  }
+
+  viscorough::StepRecord advance() {
+    ++step_index_;
+    const double time = time_step_ * static_cast<double>(step_index_);
+    const viscorough::StepRecord record =
+        stepper_.step(time, Control::mean_gap, prescribed_gap(time));
+    work_ -= 0.5 * (record.load + previous_load_) * (record.mean_gap - previous_gap_);
+    previous_load_ = record.load;
+    previous_gap_ = record.mean_gap;
+    iterations_ += record.iterations;
+    return record;
+  }
+
+  // Runs one cycle; returns its W (J/m).
+  double run_cycle() {
+    begin_cycle();
+    for (int k = 0; k < steps_per_cycle_; ++k) advance();
+    return work_;
+  }
+
+  void begin_cycle() {
+    work_ = 0.0;
+    iterations_ = 0;
+  }
+  double work() const { return work_; }
+  long cycle_iterations() const { return iterations_; }
+  int steps_per_cycle() const { return steps_per_cycle_; }
+
+ private:
+  viscorough::Stepper stepper_;
+  int steps_per_cycle_;
+  double time_step_;
+  std::size_t step_index_ = 0;
+  double previous_load_ = 0.0, previous_gap_ = 0.0, work_ = 0.0;
+  long iterations_ = 0;
+};
+
+viscorough::StepperOptions default_options() {
+  viscorough::StepperOptions options;  // the library's defaults (cg, recursive, linear)
+  options.solver_options.tolerance = kTolerance;
+  return options;
+}
+
+// ---- Benchmarks -------------------------------------------------------------
+
+void fft_pair(benchmark::State& state, std::size_t points) {
+  const viscorough::Kernel kernel(points, profile_for(points).length, kPoissonRatio);
+  Vector in = Vector::Random(static_cast<Eigen::Index>(points));
+  Vector out(in.size());
+  for (auto _ : state) {
+    kernel.apply(in, out);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+// Cold elastic solve at s = s~0 h_rms with E = E0. Counters: CG iterations and
+// the time of one iteration (solve time / iterations).
+void cold_solve(benchmark::State& state, std::size_t points, const char* solver_name) {
+  const RoughProfile& profile = profile_for(points);
+  const viscorough::Kernel kernel(points, profile.length, kPoissonRatio);
+  viscorough::SolverOptions options;
+  options.tolerance = kTolerance;
+  auto solver = viscorough::make_solver(solver_name, kernel, options);
+  viscorough::ContactSolution solution;
+  double iterations = 0.0;
+  for (auto _ : state) {
+    solution.pressure = Vector::Zero(profile.heights.size());
+    solver->solve(profile.heights, 1.0 / kRubberyModulus, Control::mean_gap,
+                  kMeanGap * kHeightRms, solution);
+    iterations += solution.iterations;
+  }
+  state.counters["iters"] =
+      benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+  state.counters["s/iter"] = benchmark::Counter(
+      iterations, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["load_N/m"] = solution.load;
+}
+
+// One benchmark iteration = one step; each repetition times the next cycle of
+// a run that has already gone through `warm_cycles` cycles.
+void warm_step(benchmark::State& state, std::size_t points, int warm_cycles) {
+  static std::map<std::size_t, std::unique_ptr<CycleRunner>> runners;
+  auto& runner = runners[points];
+  if (!runner) {
+    runner = std::make_unique<CycleRunner>(points, kStepsPerCycle, default_options());
+    for (int c = 0; c < warm_cycles; ++c) runner->run_cycle();
+  }
+  runner->begin_cycle();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(runner->advance());
+  }
+  state.counters["iters/step"] =
+      benchmark::Counter(static_cast<double>(runner->cycle_iterations()),
+                         benchmark::Counter::kAvgIterations);
+  state.counters["W~"] = runner->work() / (kRubberyModulus * kHeightRms * kHeightRms);
+}
+
+// prepare + commit per step, timed from step `start_step` on (steps start_step ..
+// start_step + iterations - 1: 200 for the recursion, whose cost must not
+// depend on the step, 1 for the full sum, whose cost grows with it).
+void history_update(benchmark::State& state, std::size_t points, const char* kind,
+                    int start_step) {
+  const viscorough::Material material = base_material();
+  const Eigen::Index n = static_cast<Eigen::Index>(points);
+  auto history =
+      viscorough::make_history(kind, material, n, viscorough::Scheme::linear);
+  const double time_step = cycle_period() / kStepsPerCycle;
+  // Two pressure fields to alternate between, so that every increment is nonzero.
+  const Vector first = (Vector::Random(n).array() + 1.0) * kRubberyModulus * 1e-2;
+  const Vector second = 1.1 * first;
+  Vector known_part(n);
+  history->reset(Vector::Zero(n));
+  for (int step = 0; step < start_step; ++step) {
+    history->prepare(step == 0 ? 0.0 : time_step, known_part);
+    history->commit(step % 2 == 0 ? first : second);
+  }
+  int step = start_step;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(history->prepare(time_step, known_part));
+    history->commit(step % 2 == 0 ? first : second);
+    benchmark::ClobberMemory();
+    ++step;
+  }
+}
+
+// From the virgin body, cycle after cycle until W changes by < 1e-4 (relative).
+void base_case_to_steady_state(benchmark::State& state, std::size_t points,
+                               int steps_per_cycle) {
+  double cycles = 0.0, iterations = 0.0, steps = 0.0, work = 0.0;
+  for (auto _ : state) {
+    CycleRunner runner(points, steps_per_cycle, default_options());
+    double previous = runner.run_cycle();
+    int cycle = 1;
+    double iteration_count = static_cast<double>(runner.cycle_iterations());
+    for (; cycle < kMaxCycles;) {
+      const double current = runner.run_cycle();
+      ++cycle;
+      iteration_count += static_cast<double>(runner.cycle_iterations());
+      const bool steady =
+          std::abs(current - previous) <= kSteadyTolerance * std::abs(current);
+      previous = current;
+      if (steady) break;
+    }
+    cycles += cycle;
+    iterations += iteration_count;
+    steps += static_cast<double>(cycle) * steps_per_cycle;
+    work = previous;
+  }
+  state.counters["cycles"] =
+      benchmark::Counter(cycles, benchmark::Counter::kAvgIterations);
+  state.counters["iters/step"] = iterations / std::max(steps, 1.0);
+  state.counters["W~"] = work / (kRubberyModulus * kHeightRms * kHeightRms);
+}
+
+// ---- Summary ----------------------------------------------------------------
+
+// Passes everything on to the console and keeps the medians (or the single
+// run) for the summary table printed at the end.
+class SummaryReporter : public benchmark::ConsoleReporter {
+ public:
+  // Colour only on a terminal, so that the results files stay plain text.
+  SummaryReporter()
+      : ConsoleReporter(isatty(fileno(stdout)) ? OO_ColorTabular : OO_Tabular) {}
+
+  struct Entry {
+    double seconds;       // median CPU time per benchmark iteration
+    double wall_seconds;  // median wall time
+    std::map<std::string, double> counters;
+  };
+
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& run : runs) {
+      if (run.error_occurred) continue;
+      const bool median =
+          run.run_type == Run::RT_Aggregate && run.aggregate_name == "median";
+      const bool single = run.run_type == Run::RT_Iteration && run.repetitions <= 1;
+      if (!median && !single) continue;
+      Entry entry;
+      entry.seconds = run.GetAdjustedCPUTime() / multiplier(run.time_unit);
+      entry.wall_seconds = run.GetAdjustedRealTime() / multiplier(run.time_unit);
+      for (const auto& [name, counter] : run.counters)
+        entry.counters[name] = counter.value;
+      entries_[run.run_name.function_name] = entry;
+    }
+  }
+
+  const Entry* find(const std::string& name) const {
+    auto found = entries_.find(name);
+    return found == entries_.end() ? nullptr : &found->second;
+  }
+
+ private:
+  static double multiplier(benchmark::TimeUnit unit) {
+    switch (unit) {
+      case benchmark::kNanosecond:
+        return 1e9;
+      case benchmark::kMicrosecond:
+        return 1e6;
+      case benchmark::kMillisecond:
+        return 1e3;
+      case benchmark::kSecond:
+        return 1.0;
+    }
+    return 1.0;
+  }
+  std::map<std::string, Entry> entries_;
+};
+
+std::string format_time(double seconds) {
+  char text[32];
+  if (seconds >= 1.0) {
+    std::snprintf(text, sizeof text, "%.3g s", seconds);
+  } else if (seconds >= 1e-3) {
+    std::snprintf(text, sizeof text, "%.3g ms", seconds * 1e3);
+  } else {
+    std::snprintf(text, sizeof text, "%.3g us", seconds * 1e6);
+  }
+  return text;
+}
+
+void print_summary(const SummaryReporter& reporter,
+                   const std::vector<std::size_t>& sizes) {
+  std::printf(
+      "\nSummary (medians of CPU time; iterations are CG iterations unless noted)\n");
+  std::printf("%-44s %8s %12s %12s %12s\n", "case", "N", "cpu", "wall", "iters");
+  auto row = [&](const std::string& label, std::size_t points, const std::string& name,
+                 const char* counter) {
+    const SummaryReporter::Entry* entry = reporter.find(name);
+    if (!entry) return;
+    char iterations[32] = "";
+    if (counter) {
+      auto found = entry->counters.find(counter);
+      if (found != entry->counters.end()) {
+        std::snprintf(iterations, sizeof iterations, "%.1f", found->second);
+      }
+    }
+    std::printf("%-44s %8zu %12s %12s %12s\n", label.c_str(), points,
+                format_time(entry->seconds).c_str(),
+                format_time(entry->wall_seconds).c_str(), iterations);
+  };
+  for (std::size_t points : sizes) {
+    const std::string n = "/" + std::to_string(points);
+    row("FFT pair (Kernel::apply)", points, "fft_pair" + n, nullptr);
+    if (const SummaryReporter::Entry* solve = reporter.find("cold_solve_cg" + n)) {
+      std::printf("%-44s %8zu %12s\n", "one CG iteration (cold solve / iterations)",
+                  points, format_time(solve->counters.at("s/iter")).c_str());
+    }
+    row("cold elastic solve, CG, tol 1e-10", points, "cold_solve_cg" + n, "iters");
+    row("warm viscoelastic step (steady cycle)", points, "warm_step" + n, "iters/step");
+    row("history update, recursive, steps 10+", points,
+        "history_recursive" + n + "/step:10", nullptr);
+    row("history update, recursive, steps 1e4+", points,
+        "history_recursive" + n + "/step:10000", nullptr);
+    for (int step : {10, 100, 1000}) {
+      row("history update, full sum, step " + std::to_string(step), points,
+          "history_full_sum" + n + "/step:" + std::to_string(step), nullptr);
+    }
+    row("cold elastic solve, active set (dense)", points, "cold_solve_active_set" + n,
+        "iters");
+    row("base case to steady state (per run)", points, "base_case_steady" + n,
+        "iters/step");
+    if (const SummaryReporter::Entry* steady = reporter.find("base_case_steady" + n)) {
+      std::printf("%-44s %8zu %12.0f   W~ = %.6g\n", "  cycles to steady state", points,
+                  steady->counters.at("cycles"), steady->counters.at("W~"));
+    }
+  }
+  std::printf("\nRatios measured in this run\n");
+  for (std::size_t points : sizes) {
+    const std::string n = "/" + std::to_string(points);
+    const auto* early = reporter.find("history_recursive" + n + "/step:10");
+    const auto* late = reporter.find("history_recursive" + n + "/step:10000");
+    if (early && late) {
+      std::printf(
+          "  N=%-6zu history update step 1e4 / step 10 (target <= 1.10): %.3f\n",
+          points, late->seconds / early->seconds);
+    }
+    const auto* fft = reporter.find("fft_pair" + n);
+    const auto* step = reporter.find("warm_step" + n);
+    if (fft && step) {
+      std::printf("  N=%-6zu warm viscoelastic step / FFT pair: %.1f\n", points,
+                  step->seconds / fft->seconds);
+    }
+    const auto* cg = reporter.find("cold_solve_cg" + n);
+    const auto* dense = reporter.find("cold_solve_active_set" + n);
+    if (cg && dense) {
+      std::printf("  N=%-6zu cold solve: active set / CG: %.1f\n", points,
+                  dense->seconds / cg->seconds);
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quick = false;
+  std::vector<char*> arguments;
+  for (int i = 0; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--quick") == 0) {
+      quick = true;
+    } else {
+      arguments.push_back(argv[i]);
+    }
+  }
+  int count = static_cast<int>(arguments.size());
+  benchmark::Initialize(&count, arguments.data());
+  if (benchmark::ReportUnrecognizedArguments(count, arguments.data())) return 1;
+
+  const std::vector<std::size_t> sizes =
+      quick ? std::vector<std::size_t>{4096, 16384}
+            : std::vector<std::size_t>{4096, 16384, 65536};
+  const int repetitions = quick ? 3 : 5;
+  const int warm_cycles = 2;
+  const double min_time = quick ? 0.05 : 0.2;
+
+  auto configure = [&](benchmark::internal::Benchmark* bench, benchmark::TimeUnit unit,
+                       int reps) {
+    bench->Unit(unit)->Repetitions(reps)->ReportAggregatesOnly(true);
+    return bench;
+  };
+  for (std::size_t points : sizes) {
+    const std::string n = "/" + std::to_string(points);
+    configure(benchmark::RegisterBenchmark(("fft_pair" + n).c_str(), fft_pair, points),
+              benchmark::kMicrosecond, repetitions)
+        ->MinTime(min_time);
+    // A cold solve at N = 65536 takes up to a minute: one repetition there.
+    configure(benchmark::RegisterBenchmark(("cold_solve_cg" + n).c_str(), cold_solve,
+                                           points, "cg"),
+              benchmark::kMillisecond, points >= 65536 ? 1 : repetitions)
+        ->Iterations(1);
+    configure(benchmark::RegisterBenchmark(("warm_step" + n).c_str(), warm_step, points,
+                                           warm_cycles),
+              benchmark::kMillisecond, quick ? 2 : 3)
+        ->Iterations(kStepsPerCycle);
+    for (int step : {10, 10000}) {
+      configure(benchmark::RegisterBenchmark(
+                    ("history_recursive" + n + "/step:" + std::to_string(step)).c_str(),
+                    history_update, points, "recursive", step),
+                benchmark::kMicrosecond, 5)
+          ->Iterations(200);
+    }
+    if (points <= 4096) {
+      for (int step : {10, 100, 1000}) {
+        configure(
+            benchmark::RegisterBenchmark(
+                ("history_full_sum" + n + "/step:" + std::to_string(step)).c_str(),
+                history_update, points, "full-sum", step),
+            benchmark::kMicrosecond, repetitions)
+            ->Iterations(1);
+      }
+      configure(benchmark::RegisterBenchmark(("cold_solve_active_set" + n).c_str(),
+                                             cold_solve, points, "active-set"),
+                benchmark::kMillisecond, quick ? 1 : 3)
+          ->Iterations(1);
+    }
+    // The paper's grid is N = 16384; 65536 would take minutes here.
+    if (points <= (quick ? 4096u : 16384u)) {
+      configure(benchmark::RegisterBenchmark(("base_case_steady" + n).c_str(),
+                                             base_case_to_steady_state, points,
+                                             kStepsPerCycle),
+                benchmark::kMillisecond, 1)
+          ->Iterations(1);
+    }
+  }
+
+  SummaryReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  print_summary(reporter, sizes);
+  benchmark::Shutdown();
+  return 0;
+}

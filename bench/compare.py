@@ -1,0 +1,903 @@
+#!/usr/bin/env python3
+"""Side-by-side timings of viscorough, Tamaas and ContactMechanics (issue 4).
+
+Everything runs in this one process, on one profile (the same heights array)
+and at one nominal tolerance (1e-10, each library in its own measure; the
+answers are compared, so a loose measure would show). Each library's answer
+is checked against viscorough's before its time is used:
+
+* elastic: the load per unit length P at the same mean gap s;
+* viscoelastic: Tamaas' step is load-controlled only, so it is driven by the
+  loads P(t) that viscorough computed under the paper's prescribed mean gap
+  s(t) (paper Eq. 12), and the mean gap it returns is compared with s(t);
+* one cycle against the paper's algorithm: the loads of the cycle.
+
+Problem: the paper's base case (DESIGN.md section 7) on a self-affine profile
+(section 6) generated below with the same random phases as bench_core.cpp.
+
+Run:  python bench/compare.py [--quick]      (bench/README.md)
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib.metadata
+import os
+import platform
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+# ---- The paper's base case --------------------------------------------------
+E0 = 1e6  # rubbery modulus (Pa)
+E_INF = 1e7  # glassy modulus (Pa)
+TAU = 0.1  # relaxation time of the creep function (s)
+NU = 0.5
+H_RMS = 4.5e-6  # m
+M2 = 4.5e-4
+HURST = 0.6
+ROLLOFF, SCALES = 4, 128  # wavenumbers k = 4 .. 512 (times 2 pi / lambda)
+MEAN_GAP, GAP_AMPLITUDE, OMEGA = 0.35, 0.035, 6.8  # s~0, Delta s~, Omega
+STEPS_PER_CYCLE = 64
+TOLERANCE = 1e-10
+SEED = 1
+
+PERIOD = 2 * np.pi * TAU / OMEGA  # s
+TIME_STEP = PERIOD / STEPS_PER_CYCLE
+E_STAR = E0 / (1 - NU**2)  # plane-strain contact modulus of the relaxed solid
+
+
+# ---- Profile (the generator of bench_core.cpp) -------------------------------
+def _splitmix64_uniform(seed: int, count: int) -> np.ndarray:
+    """splitmix64 stream mapped to [0, 1): the same numbers as bench_core.cpp."""
+    mask = (1 << 64) - 1
+    state = seed
+    out = np.empty(count)
+    for i in range(count):
+        state = (state + 0x9E3779B97F4A7C15) & mask
+        z = state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+        z ^= z >> 31
+        out[i] = (z >> 11) * 2.0**-53
+    return out
+
+
+def self_affine_profile(points: int) -> tuple[np.ndarray, float]:
+    """h(x_i), x_i = i lambda / N (m), and lambda (m): DESIGN.md section 6.
+
+    A_k = c k^-(H + 1/2) for k = N0 .. N0 N, phases uniform in [-pi, pi); c from
+    h_rms^2 = sum A_k^2 / 2, lambda from m2 = sum A_k^2 (2 pi k / lambda)^2 / 2.
+    """
+    k = np.arange(ROLLOFF, ROLLOFF * SCALES + 1, dtype=float)
+    scale = np.sqrt(2 * H_RMS**2 / np.sum(k ** (-(2 * HURST + 1))))
+    wavenumber = np.sqrt(2 * M2 / (scale**2 * np.sum(k ** (1 - 2 * HURST))))
+    phases = -np.pi + 2 * np.pi * _splitmix64_uniform(SEED, k.size)
+    spectrum = np.zeros(points // 2 + 1, dtype=complex)
+    spectrum[k.astype(int)] = 0.5 * scale * k ** (-(HURST + 0.5)) * np.exp(1j * phases)
+    heights = np.fft.irfft(spectrum, n=points) * points
+    return heights - heights.mean(), 2 * np.pi / wavenumber
+
+
+def prescribed_gap(times: np.ndarray) -> np.ndarray:
+    """Paper Eq. 12 in SI units (m)."""
+    return H_RMS * (MEAN_GAP - GAP_AMPLITUDE * np.sin(OMEGA * np.asarray(times) / TAU))
+
+
+def sinc_factor(points: int) -> np.ndarray:
+    """sinc(q_k a / 2), k = 0..N/2: viscorough's kernel (uniform pressure on each
+    element, DESIGN.md section 2) is the point-collocated one of Tamaas and
+    ContactMechanics times this factor."""
+    return np.sinc(np.arange(points // 2 + 1) / points)
+
+
+# ---- Timing and reporting helpers --------------------------------------------
+@dataclass(frozen=True)
+class Elapsed:
+    """Process CPU time, the measure compared (every code timed here runs on one
+    thread, and the machine is shared), and wall time (s)."""
+
+    cpu: float
+    wall: float
+
+    def __truediv__(self, count: float) -> Elapsed:
+        return Elapsed(self.cpu / count, self.wall / count)
+
+    @staticmethod
+    def median(values: list) -> Elapsed:
+        return Elapsed(
+            float(np.median([v.cpu for v in values])),
+            float(np.median([v.wall for v in values])),
+        )
+
+
+class Stopwatch:
+    def __enter__(self) -> Stopwatch:
+        self._cpu, self._wall = time.process_time(), time.perf_counter()
+        return self
+
+    def __exit__(self, *exception) -> None:
+        self.elapsed = Elapsed(
+            time.process_time() - self._cpu, time.perf_counter() - self._wall
+        )
+
+
+def median_time(function: Callable[[], object], repeats: int) -> tuple[Elapsed, object]:
+    times, result = [], None
+    for _ in range(repeats):
+        with Stopwatch() as watch:
+            result = function()
+        times.append(watch.elapsed)
+    return Elapsed.median(times), result
+
+
+@contextlib.contextmanager
+def tamaas_log(tm, lines: list):
+    """Tamaas' solver log (file descriptor 2) into `lines`, for the iteration
+    counts; outside this block Tamaas logs warnings only."""
+    tm.set_log_level(tm.LogLevel.info)
+    try:
+        with captured_stderr(lines):
+            yield lines
+    finally:
+        tm.set_log_level(tm.LogLevel.warning)
+
+
+@contextlib.contextmanager
+def captured_stderr(lines: list):
+    """Collect what C++ code writes on file descriptor 2."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as capture:
+        os.dup2(capture.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            capture.seek(0)
+            lines.extend(capture.read().decode(errors="replace").splitlines())
+
+
+@dataclass
+class Timing:
+    label: str
+    points: int
+    elapsed: Elapsed  # median, per solve / per step / per cycle as the section says
+    iterations: float | None = None
+    agreement: float | None = None  # relative difference against viscorough
+    note: str = ""
+
+
+@dataclass
+class Report:
+    sections: dict = field(default_factory=dict)
+    problems: list = field(default_factory=list)
+
+    def add(self, section: str, timing: Timing) -> Timing:
+        self.sections.setdefault(section, []).append(timing)
+        text = f"  {timing.label:<46} N={timing.points:<6}"
+        text += f" {format_seconds(timing.elapsed.cpu):>9} cpu"
+        text += f" {format_seconds(timing.elapsed.wall):>9} wall"
+        if timing.iterations is not None:
+            text += f"  iters {timing.iterations:8.1f}"
+        if timing.agreement is not None:
+            text += f"  rel.diff {timing.agreement:.2e}"
+        if timing.note:
+            text += f"  ({timing.note})"
+        print(text, flush=True)
+        return timing
+
+    def problem(self, text: str) -> None:
+        self.problems.append(text)
+        print(f"  !! {text}", flush=True)
+
+    def find(self, section: str, prefix: str, points: int) -> Timing | None:
+        for timing in self.sections.get(section, []):
+            if timing.label.startswith(prefix) and timing.points == points:
+                return timing
+        return None
+
+
+def format_seconds(seconds: float) -> str:
+    if seconds >= 1:
+        return f"{seconds:.3g} s"
+    if seconds >= 1e-3:
+        return f"{seconds * 1e3:.3g} ms"
+    return f"{seconds * 1e6:.3g} us"
+
+
+def version_of(name: str) -> str:
+    try:
+        return importlib.metadata.version(name)
+    except importlib.metadata.PackageNotFoundError:
+        return "not installed"
+
+
+# ---- viscorough --------------------------------------------------------------
+def load_viscorough(path: str | None = None):
+    """viscorough's compiled module: the installed package's, or the file `path`
+    (to time another build without installing it)."""
+    if path is None:
+        from viscorough import _core
+
+        return _core
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("_core", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def viscorough_material(core):
+    return core.Material(E0, [1 / E0 - 1 / E_INF], [TAU], NU)
+
+
+def viscorough_elastic(core, heights, length, mean_gap, solver, tolerance=TOLERANCE):
+    out = core.solve_contact(
+        heights,
+        length,
+        NU,
+        1 / E0,
+        core.Control.mean_gap,
+        mean_gap,
+        solver,
+        core.SolverOptions(tolerance=tolerance, max_iterations=100000),
+    )
+    return out["load"], out["iterations"]
+
+
+def viscorough_stepper(
+    core, heights, length, scheme="linear", solver="cg", history="recursive"
+):
+    return core.Stepper(
+        heights,
+        length,
+        viscorough_material(core),
+        scheme=scheme,
+        solver=solver,
+        history=history,
+        solver_options=core.SolverOptions(tolerance=TOLERANCE, max_iterations=100000),
+    )
+
+
+# ---- Tamaas ------------------------------------------------------------------
+_TAMAAS_LAST_ITERATION = re.compile(r"^\s*(\d+)\s+\S+\s+\S+\s*$")
+
+
+def tamaas_iterations(lines: list) -> list:
+    """Iteration counts of each solve from Tamaas' log (dump_freq huge: the log
+    has the first and the last iteration of each solve)."""
+    counts = []
+    for line in lines:
+        match = _TAMAAS_LAST_ITERATION.match(line)
+        if match and int(match.group(1)) > 0:
+            counts.append(int(match.group(1)))
+    return counts
+
+
+def tamaas_elastic(tm, heights, length, mean_gap):
+    """Polonsky-Keer-Rey with gap control on a basic_1d (plane strain, 1D
+    periodic) model: u_k = 2 p_k / (E* |q_k|) like viscorough without the sinc."""
+    model = tm.Model(tm.model_type.basic_1d, [length], [heights.size])
+    model.E, model.nu = E0, NU
+    solver = tm.PolonskyKeerRey(
+        model, heights, TOLERANCE, tm.PolonskyKeerRey.gap, tm.PolonskyKeerRey.gap
+    )
+    solver.max_iter = 100000
+    solver.dump_freq = 10**9
+    solver.solve(mean_gap)  # target: the mean gap (m)
+    return float(np.mean(model.traction)) * length  # P = lambda * mean pressure
+
+
+class TamaasViscoelastic:
+    """MaxwellViscoelastic (backward Euler) for the paper's solid.
+
+    Tamaas' generalized Maxwell solid: G(t) = G_inf + sum_k G_k exp(-t/tau_k),
+    G_inf being the model's shear modulus. Its step is right only with that
+    modulus set to 1 (issue 4), so stresses are in units of G_inf = E0 / (2 (1 +
+    nu)): model.E = 2 (1 + nu) (mu = 1) and the one Maxwell branch is G_1 / G_inf =
+    (E_inf - E0) / E0 with tau_1 = tau E0 / E_inf, the relaxation time of
+    E_R(t) = E0 + (E_inf - E0) exp(-t / tau_R) (DESIGN.md section 1). Lengths
+    are in m. The step is pressure-controlled (target: mean pressure).
+    """
+
+    def __init__(self, tm, heights, length, time_step):
+        self.tm, self.length = tm, length
+        self.stress_unit = E0 / (2 * (1 + NU))  # G_inf (Pa)
+        self.model = tm.Model(tm.model_type.basic_1d, [length], [heights.size])
+        self.model.E, self.model.nu = 2 * (1 + NU), NU
+        self.solver = tm.MaxwellViscoelastic(
+            self.model,
+            heights,
+            TOLERANCE,
+            time_step,
+            [(E_INF - E0) / E0],
+            [TAU * E0 / E_INF],
+        )
+        self.solver.max_iter = 100000
+        self.solver.dump_freq = 10**9
+
+    def step(self, load: float, time_step: float) -> float:
+        """Advance by time_step (0: the virgin body's jump, as viscorough's
+        first step) to load P (N/m); returns the mean gap s (m)."""
+        self.solver.time_step = time_step
+        self.solver.solve(load / self.length / self.stress_unit)
+        # The gap u - h of the rigid-body-shifted surface; h has zero mean.
+        return float(np.mean(self.model.displacement))
+
+
+# ---- ContactMechanics --------------------------------------------------------
+def cm_substrate(points, length, with_sinc=False):
+    """PeriodicFFTElasticHalfSpace with E* (plane strain, 1D periodic).
+
+    Its q = 0 compliance (default: that of q_1) is set to zero, so that u has
+    zero mean and the mean gap is -offset, as in viscorough (DESIGN.md section
+    1). with_sinc=True multiplies the kernel by sinc(q a / 2): viscorough's.
+    """
+    from ContactMechanics import PeriodicFFTElasticHalfSpace
+
+    substrate = PeriodicFFTElasticHalfSpace((points,), E_STAR, physical_sizes=(length,))
+    greens = substrate.greens_function
+    greens[0] = 0.0
+    if with_sinc:
+        greens *= sinc_factor(points)
+    stiffness = np.zeros_like(substrate.surface_stiffness)
+    stiffness[greens != 0] = 1.0 / greens[greens != 0]
+    substrate.surface_stiffness = stiffness
+    return substrate
+
+
+def cm_polonsky_keer(substrate, topography, mean_gap):
+    from ContactMechanics.Optimization import constrained_conjugate_gradients
+
+    # ContactMechanics' gap is u - h - offset: offset = -s. pentol is the largest
+    # penetration (m) allowed, here the tolerance times h_rms.
+    result = constrained_conjugate_gradients(
+        substrate,
+        topography,
+        offset=-mean_gap,
+        pentol=TOLERANCE * H_RMS,
+        thermotol=TOLERANCE,
+        maxiter=100000,
+    )
+    if not result.success:
+        raise RuntimeError(f"Polonsky-Keer did not converge: {result.message}")
+    return float(np.sum(result.jac)), result.nit  # pixel forces per unit length
+
+
+def cm_ccg(system, points, mean_gap):
+    # Bugnicourt et al.'s CCG on the dual (pressures); gtol on the gap (m).
+    result = system.dual_minimize_proxy(
+        -mean_gap,
+        init_force=np.zeros(points),
+        solver="ccg-without-restart",
+        gtol=TOLERANCE * H_RMS,
+        maxiter=100000,
+    )
+    if not result.success:
+        raise RuntimeError(f"CCG did not converge: {result.message}")
+    return float(np.sum(result.x)), result.nit
+
+
+# ---- Sections ----------------------------------------------------------------
+def elastic_section(report, core, tm, sizes, repeats, with_cm):
+    print(
+        "\nCold elastic solve at s = 0.35 h_rms, E0 = 1e6 Pa (median of "
+        f"{repeats}); rel.diff: P against viscorough's",
+        flush=True,
+    )
+    for points in sizes:
+        elastic_at(report, core, tm, points, repeats, with_cm)
+
+
+def elastic_at(report, core, tm, points, repeats, with_cm):
+    checks = report.sections.setdefault("checks", [])
+    heights, length = self_affine_profile(points)
+    gap = MEAN_GAP * H_RMS
+    reference, _ = viscorough_elastic(core, heights, length, gap, "cg")  # plans FFTs
+    elapsed, (load, iterations) = median_time(
+        lambda: viscorough_elastic(core, heights, length, gap, "cg"), max(repeats, 3)
+    )
+    report.add(
+        "elastic",
+        Timing(
+            "viscorough cg (default)",
+            points,
+            elapsed,
+            iterations,
+            abs(load / reference - 1),
+        ),
+    )
+    if points <= 4096:
+        elapsed, (load, iterations) = median_time(
+            lambda: viscorough_elastic(core, heights, length, gap, "active-set"), 1
+        )
+        report.add(
+            "elastic",
+            Timing(
+                "viscorough active set (paper)",
+                points,
+                elapsed,
+                iterations,
+                abs(load / reference - 1),
+                "iters: active-set iterations",
+            ),
+        )
+
+    tamaas_load = None
+    if tm is not None:
+        tamaas_elastic(tm, heights, length, gap)  # plans FFTs
+        lines: list = []
+        with tamaas_log(tm, lines):
+            elapsed, tamaas_load = median_time(
+                lambda: tamaas_elastic(tm, heights, length, gap), repeats
+            )
+        counts = tamaas_iterations(lines)
+        report.add(
+            "elastic",
+            Timing(
+                "Tamaas PolonskyKeerRey (gap)",
+                points,
+                elapsed,
+                float(np.median(counts)) if counts else None,
+                abs(tamaas_load / reference - 1),
+                "kernel without sinc",
+            ),
+        )
+    if not with_cm:
+        return
+    try:
+        from ContactMechanics import make_system
+        from SurfaceTopography import UniformLineScan
+    except ImportError as error:
+        report.problem(f"ContactMechanics not importable: {error}")
+        return
+    topography = UniformLineScan(heights, length, periodic=True)
+    # Conventions first: on viscorough's kernel, viscorough's answer.
+    matched, _ = cm_polonsky_keer(cm_substrate(points, length, True), topography, gap)
+    checks.append(
+        (
+            points,
+            "CM Polonsky-Keer on viscorough's kernel vs viscorough",
+            abs(matched / reference - 1),
+        )
+    )
+    substrate = cm_substrate(points, length)
+    elapsed, (pk_load, iterations) = median_time(
+        lambda: cm_polonsky_keer(substrate, topography, gap), repeats
+    )
+    report.add(
+        "elastic",
+        Timing(
+            "ContactMechanics Polonsky-Keer",
+            points,
+            elapsed,
+            iterations,
+            abs(pk_load / reference - 1),
+            "kernel without sinc",
+        ),
+    )
+    system = make_system(substrate=cm_substrate(points, length), surface=topography)
+    elapsed, (ccg_load, iterations) = median_time(
+        lambda: cm_ccg(system, points, gap), repeats
+    )
+    report.add(
+        "elastic",
+        Timing(
+            "ContactMechanics CCG (dual, no restart)",
+            points,
+            elapsed,
+            iterations,
+            abs(ccg_load / reference - 1),
+            "kernel without sinc",
+        ),
+    )
+    if tamaas_load is not None:
+        checks.append(
+            (
+                points,
+                "CM Polonsky-Keer vs Tamaas (same kernel)",
+                abs(pk_load / tamaas_load - 1),
+            )
+        )
+    checks.append(
+        (
+            points,
+            "CM CCG vs CM Polonsky-Keer (same kernel)",
+            abs(ccg_load / pk_load - 1),
+        )
+    )
+    checks.append(
+        (
+            points,
+            "kernel without sinc vs viscorough's (discretisation)",
+            abs(pk_load / reference - 1),
+        )
+    )
+
+
+def viscoelastic_section(report, core, tm, points, warm_cycles, load_control, repeats):
+    """Warm step inside a steady cycle: viscorough under the paper's law; Tamaas
+    (and viscorough if load_control) under the loads that law produced."""
+    print(
+        f"\nViscoelastic step, base case, {STEPS_PER_CYCLE} steps per cycle, "
+        f"N={points}: time per step over cycle {warm_cycles + 1} from the virgin "
+        "body; rel.diff: max |s - s(t)| / s0 over that cycle",
+        flush=True,
+    )
+    heights, length = self_affine_profile(points)
+    cycles = warm_cycles + 1
+    times = TIME_STEP * np.arange(cycles * STEPS_PER_CYCLE + 1)
+    gaps = prescribed_gap(times)
+    timed = slice(warm_cycles * STEPS_PER_CYCLE + 1, None)  # the last cycle's steps
+    warm = slice(0, warm_cycles * STEPS_PER_CYCLE + 1)
+
+    stepper = viscorough_stepper(core, heights, length)
+    stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
+    first = stepper.run(list(times[warm]), core.Control.mean_gap, list(gaps[warm]), [])
+    with Stopwatch() as watch:
+        last = stepper.run(
+            list(times[timed]), core.Control.mean_gap, list(gaps[timed]), []
+        )
+    step_times = [watch.elapsed / STEPS_PER_CYCLE]
+    loads = np.concatenate([first["load"], last["load"]])
+    iterations = [np.mean(last["iterations"])]
+    for cycle in range(cycles, cycles + repeats - 1):  # more cycles, for the median
+        later = TIME_STEP * np.arange(
+            cycle * STEPS_PER_CYCLE + 1, (cycle + 1) * STEPS_PER_CYCLE + 1
+        )
+        with Stopwatch() as watch:
+            record = stepper.run(
+                list(later), core.Control.mean_gap, list(prescribed_gap(later)), []
+            )
+        step_times.append(watch.elapsed / STEPS_PER_CYCLE)
+        iterations.append(np.mean(record["iterations"]))
+    report.add(
+        "viscoelastic",
+        Timing(
+            "viscorough default, gap control (paper law)",
+            points,
+            Elapsed.median(step_times),
+            float(np.median(iterations)),
+            note=f"median of {repeats} cycles",
+        ),
+    )
+
+    if load_control:
+        stepper = viscorough_stepper(core, heights, length)
+        stepper.reset(core.Start.virgin, core.Control.load, float(loads[0]))
+        stepper.run(list(times[warm]), core.Control.load, list(loads[warm]), [])
+        with Stopwatch() as watch:
+            last = stepper.run(
+                list(times[timed]), core.Control.load, list(loads[timed]), []
+            )
+        elapsed = watch.elapsed / STEPS_PER_CYCLE
+        deviation = np.max(np.abs(last["mean_gap"] - gaps[timed])) / (MEAN_GAP * H_RMS)
+        report.add(
+            "viscoelastic",
+            Timing(
+                "viscorough default, load control (its loads)",
+                points,
+                elapsed,
+                float(np.mean(last["iterations"])),
+                deviation,
+            ),
+        )
+    if tm is None:
+        return
+    solver = TamaasViscoelastic(tm, heights, length, TIME_STEP)
+    tamaas_gaps = np.empty(times.size)
+    for k in range(warm.stop):
+        tamaas_gaps[k] = solver.step(float(loads[k]), TIME_STEP if k else 0.0)
+    lines: list = []
+    with tamaas_log(tm, lines), Stopwatch() as watch:
+        for k in range(warm.stop, times.size):
+            tamaas_gaps[k] = solver.step(float(loads[k]), TIME_STEP)
+    elapsed = watch.elapsed / STEPS_PER_CYCLE
+    counts = tamaas_iterations(lines)
+    deviation = np.max(np.abs(tamaas_gaps[timed] - gaps[timed])) / (MEAN_GAP * H_RMS)
+    bias = np.mean(tamaas_gaps[timed] - gaps[timed]) / (MEAN_GAP * H_RMS)
+    report.add(
+        "viscoelastic",
+        Timing(
+            "Tamaas MaxwellViscoelastic, load control",
+            points,
+            elapsed,
+            float(np.mean(counts)) if counts else None,
+            deviation,
+            f"backward Euler; mean deviation {bias:+.2e}",
+        ),
+    )
+    report.sections.setdefault("checks", []).append(
+        (
+            points,
+            f"Tamaas viscoelastic, {STEPS_PER_CYCLE} steps/cycle: max |s - s(t)|/s0",
+            deviation,
+        )
+    )
+
+
+def tamaas_time_step_check(report, core, tm, points, warm_cycles):
+    """Tamaas' deviation from s(t) is its backward-Euler error: it must shrink
+    with the time step, like dt (viscorough's linear scheme is second order)."""
+    heights, length = self_affine_profile(points)
+    print(
+        f"\nTamaas' viscoelastic deviation with 4x finer steps (N={points}, cycle "
+        f"{warm_cycles + 1} from the virgin body)",
+        flush=True,
+    )
+    for steps in (4 * STEPS_PER_CYCLE,):
+        time_step = PERIOD / steps
+        times = time_step * np.arange((warm_cycles + 1) * steps + 1)
+        gaps = prescribed_gap(times)
+        stepper = viscorough_stepper(core, heights, length)
+        stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
+        loads = stepper.run(list(times), core.Control.mean_gap, list(gaps), [])["load"]
+        solver = TamaasViscoelastic(tm, heights, length, time_step)
+        tamaas_gaps = np.array(
+            [
+                solver.step(float(load), time_step if k else 0.0)
+                for k, load in enumerate(loads)
+            ]
+        )
+        last = slice(warm_cycles * steps + 1, None)
+        deviation = np.max(np.abs(tamaas_gaps[last] - gaps[last])) / (MEAN_GAP * H_RMS)
+        print(
+            f"  {steps:4d} steps per cycle: max |s_Tamaas - s| / s0 = {deviation:.2e}",
+            flush=True,
+        )
+        report.sections.setdefault("checks", []).append(
+            (
+                points,
+                f"Tamaas viscoelastic, {steps} steps/cycle: max |s - s(t)|/s0",
+                deviation,
+            )
+        )
+
+
+def cycle_section(report, core, points):
+    """One cycle from the virgin body (the t = 0 jump and 64 steps)."""
+    print(
+        "\nOne cycle from the virgin body (65 steps); rel.diff: max |P - P_ref| / "
+        "max P_ref, P_ref = viscorough cg with the same scheme",
+        flush=True,
+    )
+    heights, length = self_affine_profile(points)
+    times = TIME_STEP * np.arange(STEPS_PER_CYCLE + 1)
+    gaps = prescribed_gap(times)
+
+    def cycle(scheme, solver, history):
+        stepper = viscorough_stepper(core, heights, length, scheme, solver, history)
+        stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
+        return stepper.run(list(times), core.Control.mean_gap, list(gaps), [])
+
+    def work(loads):
+        return -np.sum(0.5 * (loads[1:] + loads[:-1]) * np.diff(gaps))
+
+    cycle("linear", "cg", "recursive")  # plans FFTs
+    elapsed, default = median_time(lambda: cycle("linear", "cg", "recursive"), 3)
+    report.add(
+        "cycle",
+        Timing(
+            "viscorough default (cg, recursive, linear)",
+            points,
+            elapsed,
+            float(np.mean(default["iterations"])),
+        ),
+    )
+    elapsed, paper_cg = median_time(lambda: cycle("paper", "cg", "recursive"), 1)
+    report.add(
+        "cycle",
+        Timing(
+            "viscorough cg, recursive, paper scheme",
+            points,
+            elapsed,
+            float(np.mean(paper_cg["iterations"])),
+        ),
+    )
+    elapsed, paper = median_time(lambda: cycle("paper", "active-set", "full-sum"), 1)
+    deviation = np.max(np.abs(paper["load"] - paper_cg["load"])) / np.max(
+        paper_cg["load"]
+    )
+    report.add(
+        "cycle",
+        Timing(
+            "viscorough paper mode (active set, full sum)",
+            points,
+            elapsed,
+            float(np.mean(paper["iterations"])),
+            deviation,
+            "iters: active-set iterations",
+        ),
+    )
+    work_default, work_paper = work(default["load"]), work(paper["load"])
+    report.sections.setdefault("checks", []).append(
+        (
+            points,
+            "first-cycle W: paper scheme vs linear (time discretisation)",
+            abs(work_paper / work_default - 1),
+        )
+    )
+
+
+def summary(report):
+    print("\nChecks (relative differences)")
+    for points, label, value in report.sections.get("checks", []):
+        print(f"  N={points:<6} {label:<62} {value:.2e}")
+    print(
+        "\nTargets of issue 4 (ratios measured in this run, other / viscorough "
+        "default; CPU time, wall-time ratio beside it)"
+    )
+    print(
+        f"  {'target':<58} {'N':>6} {'viscorough':>11} {'other':>11} {'ratio':>8}"
+        f" {'(wall)':>8}  goal"
+    )
+
+    def line(target, goal, section, ours, theirs, points):
+        mine = report.find(section, ours, points)
+        other = report.find(section, theirs, points)
+        if mine is None or other is None:
+            return
+        ratio = other.elapsed.cpu / mine.elapsed.cpu
+        wall_ratio = other.elapsed.wall / mine.elapsed.wall
+        met = "met" if ratio >= goal else "not met"
+        print(
+            f"  {target:<58} {points:>6} {format_seconds(mine.elapsed.cpu):>11} "
+            f"{format_seconds(other.elapsed.cpu):>11} {ratio:>7.1f}x "
+            f"{wall_ratio:>7.1f}x  >= {goal:g}x {met}"
+        )
+
+    sizes = sorted(
+        {
+            t.points
+            for group in report.sections.values()
+            for t in group
+            if isinstance(t, Timing)
+        }
+    )
+    for points in sizes:
+        line(
+            "1. viscoelastic step vs Tamaas (paper law)",
+            100,
+            "viscoelastic",
+            "viscorough default, gap",
+            "Tamaas",
+            points,
+        )
+        line(
+            "   viscoelastic step vs Tamaas (both load control)",
+            100,
+            "viscoelastic",
+            "viscorough default, load",
+            "Tamaas",
+            points,
+        )
+        line(
+            "2. cold elastic solve vs Tamaas PolonskyKeerRey",
+            5,
+            "elastic",
+            "viscorough cg",
+            "Tamaas",
+            points,
+        )
+        line(
+            "2. cold elastic solve vs ContactMechanics Polonsky-Keer",
+            5,
+            "elastic",
+            "viscorough cg",
+            "ContactMechanics Polonsky",
+            points,
+        )
+        line(
+            "2. cold elastic solve vs ContactMechanics CCG",
+            5,
+            "elastic",
+            "viscorough cg",
+            "ContactMechanics CCG",
+            points,
+        )
+        line(
+            "3. one cycle vs the paper's algorithm",
+            100,
+            "cycle",
+            "viscorough default",
+            "viscorough paper mode",
+            points,
+        )
+    for problem in report.problems:
+        print(f"  problem: {problem}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="N = 4096 only, one repeat, no time-step check (~1 min)",
+    )
+    parser.add_argument("--skip-tamaas", action="store_true")
+    parser.add_argument("--skip-contactmechanics", action="store_true")
+    parser.add_argument(
+        "--core",
+        metavar="PATH",
+        help="a built viscorough _core*.so to time instead of the installed package's",
+    )
+    args = parser.parse_args(argv)
+
+    report = Report()
+    core = load_viscorough(args.core)
+    try:
+        commit = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            capture_output=True,
+            text=True,
+            check=False,
+            cwd=os.path.dirname(os.path.abspath(__file__)),
+        ).stdout.strip()
+    except OSError:
+        commit = "?"
+    tm = None
+    if not args.skip_tamaas:
+        try:
+            import tamaas as tm
+
+            tm.set_log_level(tm.LogLevel.warning)
+        except ImportError as error:
+            report.problem(f"Tamaas not importable ({error}); pip install tamaas")
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}; viscorough "
+        f"{version_of('viscorough')} (git {commit}); tamaas {version_of('tamaas')}; "
+        f"ContactMechanics {version_of('ContactMechanics')} (SurfaceTopography "
+        f"{version_of('SurfaceTopography')}, NuMPI {version_of('NuMPI')}, muGrid "
+        f"{version_of('muGrid')})"
+    )
+    built = time.strftime(
+        "%Y-%m-%d %H:%M", time.localtime(os.path.getmtime(core.__file__))
+    )
+    print(f"viscorough core module: {core.__file__} (built {built})")
+    print(
+        f"tolerance {TOLERANCE:g}; profile h_rms={H_RMS:g} m, m2={M2:g}, H={HURST}, "
+        f"k = {ROLLOFF}..{ROLLOFF * SCALES}; "
+        f"lambda = {self_affine_profile(4096)[1]:.6g} m"
+    )
+
+    quick = args.quick
+    elastic_sizes = [4096] if quick else [4096, 16384]
+    viscoelastic_sizes = [4096] if quick else [4096, 16384]
+    elastic_section(
+        report,
+        core,
+        tm,
+        elastic_sizes,
+        1 if quick else 3,
+        not args.skip_contactmechanics,
+    )
+    # viscorough's load control is not the target, and slow at 16384: 4096 only.
+    for points in viscoelastic_sizes:
+        viscoelastic_section(
+            report,
+            core,
+            tm,
+            points,
+            1,
+            load_control=points <= 4096,
+            repeats=1 if quick else 3,
+        )
+    if tm is not None and not quick:
+        tamaas_time_step_check(report, core, tm, 4096, 1)
+    cycle_section(report, core, 4096)
+    summary(report)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
