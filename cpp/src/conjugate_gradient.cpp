@@ -84,10 +84,11 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
     }
     return chopped_norm2;
   };
-  auto precondition = [&]() {
+  // same_face: the free set is known unchanged, the preconditioner stands.
+  auto precondition = [&](bool same_face) {
     switch (options_.preconditioner) {
       case Preconditioner::patch:
-        patch_preconditioner_.update(free_, compliance);
+        if (!same_face) patch_preconditioner_.update(free_, compliance);
         patch_preconditioner_.apply(residual_, preconditioned_);
         break;
       case Preconditioner::fft:
@@ -107,20 +108,22 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
   exact_gap();
   double free_norm2 = 0.0;
   double chopped_norm2 = split_gradient(free_norm2);
-  precondition();
+  precondition(false);
   direction_ = preconditioned_;
   int iteration = 0;
   int since_exact = 0;
   double res = 0.0;
   for (;; ++iteration) {
-    res = residual_scaled(p, g, scale);
+    // residual() from the split gradient: free (p > 0) plus chopped (g < 0).
+    res = std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(n));
+    if (scale > 0.0) res /= scale;
     if (res <= options_.tolerance) {
       if (since_exact == 0) break;
       // Converged on an updated gap: confirm on an exact one.
       exact_gap();
       since_exact = 0;
       chopped_norm2 = split_gradient(free_norm2);
-      precondition();
+      precondition(false);
       direction_ = preconditioned_;
       --iteration;
       continue;
@@ -152,15 +155,15 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
           feasible_step = std::min(feasible_step, p[i] / direction_[i]);
         }
       }
-      if (cg_step <= feasible_step) {
-        // Conjugate gradient step inside the face: the face and so the
-        // preconditioner are unchanged, conjugacy holds.
+      if (cg_step < feasible_step) {
+        // Conjugate gradient step inside the face: every free p stays > 0, so
+        // the face and the preconditioner are unchanged, conjugacy holds.
         p.noalias() -= cg_step * direction_;
         g.noalias() -= cg_step * response_;
         ++since_exact;
         if (since_exact < exact_gap_interval_) {
           chopped_norm2 = split_gradient(free_norm2);
-          precondition();
+          precondition(true);
           const double conjugation = preconditioned_.dot(response_) / curvature;
           direction_ = preconditioned_ - conjugation * direction_;
           continue;
@@ -182,7 +185,7 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
       since_exact = 0;
     }
     chopped_norm2 = split_gradient(free_norm2);
-    precondition();
+    precondition(false);
     direction_ = preconditioned_;
   }
   solution.mean_gap = mean_gap;
