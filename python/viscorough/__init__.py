@@ -18,7 +18,8 @@ from .simulate import ConvergenceError, ElasticSolution, Result, elastic_contact
 def __getattr__(name):
     # Submodules that pull in heavy dependencies (matplotlib, dask, xarray)
     # load on first use: `vr.figures.hysteresis_loops(...)`.
-    if name in ("figures", "study", "store", "execution", "report", "search", "cli"):
+    if name in ("figures", "study", "store", "execution", "report", "search", "cli",
+                "demo"):
         import importlib
 
         return importlib.import_module(f".{name}", __name__)

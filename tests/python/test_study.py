@@ -1,0 +1,211 @@
+"""Studies: the TOML form, its errors (key and line), cases and the seed rule."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from viscorough.study import (
+    GridSpec,
+    MaterialSpec,
+    ProfileSpec,
+    SolverSpec,
+    Study,
+    StudyError,
+)
+
+DATA = Path(__file__).parent / "data"
+TINY = DATA / "tiny_study.toml"
+EXAMPLE = Path(__file__).parents[2] / "examples" / "paper_study.toml"
+
+
+def write(tmp_path, text: str) -> Path:
+    path = tmp_path / "study.toml"
+    path.write_text(text)
+    return path
+
+
+def tiny_text() -> str:
+    return TINY.read_text()
+
+
+def test_tiny_study_reads_with_its_values():
+    study = Study.from_toml(TINY)
+    assert study.name == "tiny" and study.realizations == 2 and study.seed == 7
+    assert study.profile.grid_points == 4 * 4 * 16
+    assert study.omega == (1.0, 6.8, 30.0)
+    assert study.solver.steps_per_cycle == 16
+    assert study.material.build().E_inf == pytest.approx(1e7)
+    # One-at-a-time grid: base point first, each list varied around it.
+    assert [(p.h_rms, p.hurst) for p in study.points()] == [
+        (4.5e-6, 0.6), (20e-6, 0.6), (4.5e-6, 0.8)]
+    assert study.cases() == [(p, r) for p in range(3) for r in range(2)]
+    assert [study.seed_of(r) for r in range(2)] == [7, 8]
+
+
+def test_toml_round_trip_and_fingerprint():
+    study = Study.from_toml(TINY)
+    again = Study.from_toml_text(study.to_toml())
+    assert again == study
+    assert again.fingerprint() == study.fingerprint()
+    # Labels do not count as a change; anything computed does.
+    assert study.replace(name="other", description="x").fingerprint() == \
+        study.fingerprint()
+    changed = study.replace(**{"solver.steps_per_cycle": 32})
+    assert changed.fingerprint() != study.fingerprint()
+    assert study.replace(realizations=3).fingerprint() != study.fingerprint()
+
+
+def test_example_file_is_the_papers_study():
+    study = Study.from_toml(EXAMPLE)
+    assert study == Study.paper()
+    paper = Study.paper()
+    # Fig. 6: twelve parameter values, ten distinct points (the base is shared).
+    assert sum(len(getattr(paper.grid, name)) for name in paper.grid.parameters) == 12
+    assert len(paper.points()) == 10
+    assert paper.profile.grid_points == 16384
+    assert len(paper.cases()) == 1500
+
+
+def test_product_grid():
+    study = Study.from_toml(TINY).replace(**{"grid.mode": "product"})
+    assert len(study.points()) == 4
+    assert {(p.h_rms, p.hurst) for p in study.points()} == {
+        (4.5e-6, 0.6), (4.5e-6, 0.8), (20e-6, 0.6), (20e-6, 0.8)}
+
+
+def test_frequency_range_form(tmp_path):
+    text = tiny_text().replace("omega = [1.0, 6.8, 30.0]",
+                               'start = 0.1\nstop = 100.0\nnum = 4\nspacing = "log"')
+    study = Study.from_toml(write(tmp_path, text))
+    np.testing.assert_allclose(study.omega, [0.1, 1.0, 10.0, 100.0], rtol=1e-12)
+
+
+def line_of(text: str, needle: str) -> int:
+    return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
+
+
+@pytest.mark.parametrize(
+    "old, new, key, needle, words",
+    [
+        # unknown key, with a suggestion
+        ("steps_per_cycle = 16", "step_per_cycle = 16", "solver.step_per_cycle",
+         "step_per_cycle", "did you mean 'steps_per_cycle'"),
+        # wrong type
+        ("steps_per_cycle = 16", "steps_per_cycle = 16.5", "solver.steps_per_cycle",
+         "steps_per_cycle", "integer"),
+        # out of range
+        ("hurst = 0.6\n", "hurst = 1.2\n", "profile.hurst", "hurst = 1.2", "(0, 1)"),
+        # one bad entry of a list: the line of the list
+        ("hurst = [0.6, 0.8]", "hurst = [0.6, 1.8]", "grid.hurst[1]",
+         "hurst = [0.6, 1.8]", "(0, 1)"),
+        # a bad choice
+        ('points_per_min_wavelength = 4', 'points_per_min_wavelength = 4\n'
+         'amplitudes = "uniform"', "profile.amplitudes", "amplitudes", "gaussian"),
+        # the law would let the gap close
+        ("ds = 0.035", "ds = 0.5", "law.ds", "ds = 0.5", "s0 - |ds| > 0"),
+        # unknown section
+        ("[search]", "[serch]", "serch", "[serch]", "did you mean 'search'"),
+        # a material that cannot exist
+        ("E_inf = 1e7", "E_inf = 1e5", "material", "[material]", "E_inf"),
+    ],
+)
+def test_bad_keys_name_the_key_and_the_line(tmp_path, old, new, key, needle, words):
+    text = tiny_text()
+    assert old in text
+    bad = text.replace(old, new, 1)
+    path = write(tmp_path, bad)
+    with pytest.raises(StudyError) as caught:
+        Study.from_toml(path)
+    error = caught.value
+    assert error.key == key
+    assert error.line == line_of(bad, needle)
+    message = str(error)
+    assert message.startswith(f"{path}:{error.line}: {key}: ")
+    assert words in message
+
+
+def test_missing_keys_and_syntax_errors(tmp_path):
+    text = tiny_text()
+    without = text.replace("hurst = 0.6\n", "", 1)
+    with pytest.raises(StudyError, match=r"profile\.hurst: missing") as caught:
+        Study.from_toml(write(tmp_path, without))
+    assert caught.value.line == line_of(without, "[profile]")
+
+    no_frequencies = text.replace("[frequencies]\nomega = [1.0, 6.8, 30.0]\n", "")
+    with pytest.raises(StudyError, match="frequencies: missing"):
+        Study.from_toml(write(tmp_path, no_frequencies))
+
+    broken = text.replace("s0 = 0.35", "s0 = = 0.35")
+    with pytest.raises(StudyError, match="not valid TOML") as caught:
+        Study.from_toml(write(tmp_path, broken))
+    assert caught.value.line == line_of(broken, "s0 = = 0.35")
+
+    with pytest.raises(StudyError, match="cannot read the study file"):
+        Study.from_toml(tmp_path / "absent.toml")
+
+
+def test_python_construction_checks_values():
+    profile = ProfileSpec(h_rms=1e-6, m2=1e-4, hurst=0.7)
+    with pytest.raises(StudyError, match="realizations: must be an integer >= 1"):
+        Study(profile=profile, realizations=0)
+    with pytest.raises(StudyError, match=r"frequencies\.omega: values repeat"):
+        Study(profile=profile, omega=(1.0, 1.0))
+    with pytest.raises(StudyError, match="solver.scheme"):
+        SolverSpec(scheme="euler")
+    with pytest.raises(StudyError, match="grid.mode"):
+        GridSpec(mode="random")
+    with pytest.raises(StudyError, match="material.E_inf"):
+        MaterialSpec(creep_coefficients=(1e-7,), times=(0.1,))  # E_inf also given
+    prony = MaterialSpec(E_inf=None, tau=None, creep_coefficients=(5e-7, 2e-7),
+                         times=(0.1, 1.0))
+    assert prony.tau == 0.1 and prony.build().terms == 2
+
+
+def test_seed_rule_same_profile_when_only_h_rms_changes():
+    study = Study.from_toml(TINY)
+    for realization in range(2):
+        base = study.make_profile(0, realization)
+        scaled = study.make_profile(1, realization)  # h_rms 20 um instead of 4.5
+        factor = 20e-6 / 4.5e-6
+        largest = np.abs(scaled.heights).max()
+        np.testing.assert_allclose(scaled.heights, factor * base.heights,
+                                   rtol=1e-12, atol=1e-12 * largest)
+        assert scaled.length == pytest.approx(factor * base.length, rel=1e-12)
+        assert base.h_rms == pytest.approx(4.5e-6, rel=1e-12)
+    # Different realizations are different profiles.
+    assert not np.allclose(study.make_profile(0, 0).heights,
+                           study.make_profile(0, 1).heights)
+
+
+def test_measured_profile_file(tmp_path):
+    x = np.arange(64) * 1e-6
+    h = 1e-6 * np.cos(2 * np.pi * 3 * np.arange(64) / 64)
+    np.savetxt(tmp_path / "scan.csv", np.column_stack([x / 1e-6, h / 1e-6]),
+               delimiter=",")
+    text = tiny_text()
+    start = text.index("[profile]")
+    end = text.index("[law]")
+    text = (text[:start] + '[profile]\nfile = "scan.csv"\nunit = "um"\n'
+            'detrend = "mean"\n\n' + text[end:])
+    text = text.replace("realizations = 2", "realizations = 1")
+    text = text.replace("hurst = [0.6, 0.8]", "m2 = [1e-2]")
+    study = Study.from_toml(write(tmp_path, text))
+    assert Path(study.profile.file) == tmp_path / "scan.csv"
+    # Points: the file's own statistics, h_rms 4.5 and 20 um, m2 = 1e-2.
+    assert len(study.points()) == 4
+    assert np.isnan(study.points()[0].hurst)
+    base, _, scaled, slope = (study.make_profile(p, 0) for p in range(4))
+    assert base.h_rms == pytest.approx(np.sqrt(0.5) * 1e-6, rel=1e-12)
+    assert scaled.h_rms == pytest.approx(20e-6, rel=1e-12)
+    assert scaled.m2 == pytest.approx(base.m2, rel=1e-9)
+    assert slope.m2 == pytest.approx(1e-2, rel=1e-9)
+    assert slope.h_rms == pytest.approx(base.h_rms, rel=1e-12)
+    # The fingerprint follows the file's content, not its path.
+    fingerprint = study.fingerprint()
+    (tmp_path / "scan.csv").write_text((tmp_path / "scan.csv").read_text() + "\n")
+    assert study.fingerprint() != fingerprint
+    with pytest.raises(StudyError, match="realizations"):
+        dataclasses.replace(study, realizations=2)
