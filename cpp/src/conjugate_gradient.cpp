@@ -16,14 +16,7 @@ ConjugateGradientSolver::ConjugateGradientSolver(const Kernel& kernel,
   residual_ = Vector::Zero(n);
   preconditioned_ = Vector::Zero(n);
   free_.assign(static_cast<std::size_t>(n), 0);
-  const auto& coefficients = kernel.coefficients();
-  inverse_coefficients_.resize(coefficients.size());
-  for (std::size_t k = 1; k < coefficients.size(); ++k) {
-    inverse_coefficients_[k] = 1.0 / coefficients[k];
-  }
-  // The kernel has no mean mode; on a partial contact set the mean pressure
-  // still acts, and the longest wave is its closest stand-in.
-  inverse_coefficients_[0] = inverse_coefficients_[1];
+  inverse_coefficients_ = kernel.inverse_coefficients();
   scaled_inverse_ = inverse_coefficients_;
 }
 

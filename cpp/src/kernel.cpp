@@ -42,6 +42,15 @@ Kernel::Kernel(std::size_t size, double length, double poisson_ratio,
   apply(influence_.data(), influence_.data());
 }
 
+std::vector<double> Kernel::inverse_coefficients() const {
+  std::vector<double> inverse(coefficients_.size());
+  for (std::size_t k = 1; k < coefficients_.size(); ++k) {
+    inverse[k] = 1.0 / coefficients_[k];
+  }
+  inverse[0] = inverse[1];
+  return inverse;
+}
+
 void Kernel::apply(const double* in, double* out) const {
   apply_multiplier(coefficients_, in, out);
 }

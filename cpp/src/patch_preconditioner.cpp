@@ -51,12 +51,7 @@ PatchPreconditioner::PatchPreconditioner(const Kernel& kernel,
   for (Eigen::Index k = 1; k <= span; ++k) {
     double_prefix_[k] = double_prefix_[k - 1] + single[k - 1];
   }
-  const auto& coefficients = kernel.coefficients();
-  inverse_coefficients_.resize(coefficients.size());
-  for (std::size_t k = 1; k < coefficients.size(); ++k) {
-    inverse_coefficients_[k] = 1.0 / coefficients[k];
-  }
-  inverse_coefficients_[0] = inverse_coefficients_[1];
+  inverse_coefficients_ = kernel.inverse_coefficients();
   fft_multiplier_ = inverse_coefficients_;
   scratch_in_ = Vector::Zero(n);
   scratch_out_ = Vector::Zero(n);

@@ -36,6 +36,11 @@ class Kernel {
   /// G_k for k = 0..N/2.
   const std::vector<double>& coefficients() const { return coefficients_; }
 
+  /// 1/G_k for k = 0..N/2, the multiplier of the FFT preconditioner. G_0 = 0
+  /// has no inverse; on a partial contact set the mean pressure still acts,
+  /// and the longest wave, 1/G_1, is its closest stand-in.
+  std::vector<double> inverse_coefficients() const;
+
   /// out = G * in (periodic convolution by FFT). in and out may alias.
   void apply(const double* in, double* out) const;
   void apply(const Vector& in, Vector& out) const { apply(in.data(), out.data()); }

@@ -31,7 +31,11 @@ std::vector<Patch> find_patches(const std::vector<char>& mask);
 /// long-range coupling of the patches through the kernel.
 class PatchPreconditioner {
  public:
-  explicit PatchPreconditioner(const Kernel& kernel, Eigen::Index max_local_size = 2048,
+  // max_local_size: patches longer than this take the FFT inverse kernel; a
+  // dense Cholesky costs m^3/3 per face change. 128 measured best on the
+  // paper's base case (cold solve at N = 16384: 70 ms against 75 ms at 256,
+  // 104 ms at 512 and 183 ms at 2048; warm steps equal from 128 up).
+  explicit PatchPreconditioner(const Kernel& kernel, Eigen::Index max_local_size = 128,
                                std::size_t max_coarse_size = 512);
 
   /// Rebuild for this free set and compliance if either changed. Returns true
