@@ -114,35 +114,48 @@ bool PatchPreconditioner::update(const std::vector<char>& free, double complianc
     fft_multiplier_[k] = inverse_coefficients_[k] / compliance;
   }
 
-  // Coarse space: indicators of groups of consecutive patches (one patch per
-  // group unless there are more than max_coarse_size patches).
-  groups_.clear();
-  const std::size_t count = patches_.size();
-  if (count > 0) {
-    const std::size_t per_group = (count + max_coarse_size_ - 1) / max_coarse_size_;
-    for (std::size_t first = 0; first < count; first += per_group) {
-      groups_.emplace_back(first, std::min(count, first + per_group));
+  // Coarse space: one indicator per patch, E_ab = c sum_{i in a, j in b} g(i - j).
+  // Entries between patches that did not change are kept, so a face change
+  // costs O(changed x patches) block sums. Past max_coarse_size patches the
+  // O(patches^2) assembly and O(patches^3) factorisation would outweigh the
+  // iterations saved: no coarse space then.
+  const Eigen::Index count = static_cast<Eigen::Index>(patches_.size());
+  coarse_ok_ = false;
+  if (count == 0 || static_cast<std::size_t>(count) > max_coarse_size_) {
+    coarse_matrix_.resize(0, 0);
+    return true;
+  }
+  std::map<std::pair<Eigen::Index, Eigen::Index>, Eigen::Index> old_index;
+  if (same_compliance && coarse_matrix_.rows() == static_cast<Eigen::Index>(old_patches.size())) {
+    for (std::size_t a = 0; a < old_patches.size(); ++a) {
+      old_index[{old_patches[a].start, old_patches[a].length}] =
+          static_cast<Eigen::Index>(a);
     }
   }
-  const Eigen::Index groups = static_cast<Eigen::Index>(groups_.size());
-  Eigen::MatrixXd coarse(groups, groups);
-  for (Eigen::Index b = 0; b < groups; ++b) {
+  std::vector<Eigen::Index> previous_row(static_cast<std::size_t>(count), -1);
+  for (Eigen::Index a = 0; a < count; ++a) {
+    const auto found = old_index.find({patches_[a].start, patches_[a].length});
+    if (found != old_index.end()) previous_row[a] = found->second;
+  }
+  Eigen::MatrixXd coarse(count, count);
+  for (Eigen::Index b = 0; b < count; ++b) {
     for (Eigen::Index a = 0; a <= b; ++a) {
-      double sum = 0.0;
-      for (std::size_t pa = groups_[a].first; pa < groups_[a].second; ++pa) {
-        for (std::size_t pb = groups_[b].first; pb < groups_[b].second; ++pb) {
-          const Patch& row = patches_[pa];
-          const Patch& col = patches_[pb];
-          sum += block_sum(row.start, row.start + row.length, col.start,
-                           col.start + col.length);
-        }
+      double entry;
+      if (previous_row[a] >= 0 && previous_row[b] >= 0) {
+        entry = coarse_matrix_(previous_row[a], previous_row[b]);
+      } else {
+        const Patch& row = patches_[a];
+        const Patch& col = patches_[b];
+        entry = compliance * block_sum(row.start, row.start + row.length, col.start,
+                                       col.start + col.length);
       }
-      coarse(a, b) = coarse(b, a) = compliance * sum;
+      coarse(a, b) = coarse(b, a) = entry;
     }
   }
-  coarse_.compute(coarse);
-  coarse_ok_ = groups > 0 && coarse_.info() == Eigen::Success;
-  coarse_rhs_.resize(groups);
+  coarse_matrix_.swap(coarse);
+  coarse_.compute(coarse_matrix_);
+  coarse_ok_ = coarse_.info() == Eigen::Success;
+  coarse_rhs_.resize(count);
   return true;
 }
 
@@ -178,21 +191,17 @@ void PatchPreconditioner::apply(const Vector& in, Vector& out) {
     for (Eigen::Index k = 0; k < patch.length; ++k) out[(patch.start + k) % n] += local[k];
   }
   if (!coarse_ok_) return;
-  for (std::size_t g = 0; g < groups_.size(); ++g) {
+  for (std::size_t a = 0; a < patches_.size(); ++a) {
+    const Patch& patch = patches_[a];
     double sum = 0.0;
-    for (std::size_t a = groups_[g].first; a < groups_[g].second; ++a) {
-      const Patch& patch = patches_[a];
-      for (Eigen::Index k = 0; k < patch.length; ++k) sum += in[(patch.start + k) % n];
-    }
-    coarse_rhs_[static_cast<Eigen::Index>(g)] = sum;
+    for (Eigen::Index k = 0; k < patch.length; ++k) sum += in[(patch.start + k) % n];
+    coarse_rhs_[static_cast<Eigen::Index>(a)] = sum;
   }
   const Vector levels = coarse_.solve(coarse_rhs_);
-  for (std::size_t g = 0; g < groups_.size(); ++g) {
-    const double level = levels[static_cast<Eigen::Index>(g)];
-    for (std::size_t a = groups_[g].first; a < groups_[g].second; ++a) {
-      const Patch& patch = patches_[a];
-      for (Eigen::Index k = 0; k < patch.length; ++k) out[(patch.start + k) % n] += level;
-    }
+  for (std::size_t a = 0; a < patches_.size(); ++a) {
+    const Patch& patch = patches_[a];
+    const double level = levels[static_cast<Eigen::Index>(a)];
+    for (Eigen::Index k = 0; k < patch.length; ++k) out[(patch.start + k) % n] += level;
   }
 }
 

@@ -28,7 +28,8 @@ std::vector<Patch> find_patches(const std::vector<char>& mask);
 /// exact dense (Cholesky) solves on each patch up to `max_local_size` elements,
 /// the FFT inverse kernel |q| / (2 (1 - nu^2) c) on longer patches (Vollebregt,
 /// J. Comput. Phys. 2014), and a coarse space Z of patch indicators for the
-/// long-range coupling of the patches through the kernel.
+/// long-range coupling of the patches through the kernel (up to
+/// `max_coarse_size` patches; beyond, local solves only).
 class PatchPreconditioner {
  public:
   // max_local_size: patches longer than this take the FFT inverse kernel; a
@@ -36,7 +37,7 @@ class PatchPreconditioner {
   // paper's base case (cold solve at N = 16384: 70 ms against 75 ms at 256,
   // 104 ms at 512 and 183 ms at 2048; warm steps equal from 128 up).
   explicit PatchPreconditioner(const Kernel& kernel, Eigen::Index max_local_size = 128,
-                               std::size_t max_coarse_size = 512);
+                               std::size_t max_coarse_size = 1024);
 
   /// Rebuild for this free set and compliance if either changed. Returns true
   /// when the operator changed (conjugate directions must restart).
@@ -60,7 +61,7 @@ class PatchPreconditioner {
   std::vector<Patch> patches_;
   std::vector<Eigen::LLT<Eigen::MatrixXd>> local_;  // empty factor: FFT-preconditioned
   std::vector<bool> local_exact_;
-  std::vector<std::pair<std::size_t, std::size_t>> groups_;  // coarse vectors
+  Eigen::MatrixXd coarse_matrix_;  // E = Z' K Z, kept to reuse its entries
   Eigen::LLT<Eigen::MatrixXd> coarse_;
   bool coarse_ok_ = false;
   bool any_long_ = false;
