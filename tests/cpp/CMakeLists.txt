@@ -4,7 +4,8 @@ add_executable(viscorough_tests
   test_kernel.cpp
   test_history.cpp
   test_solvers.cpp
-  test_stepper.cpp)
+  test_stepper.cpp
+  test_patch_preconditioner.cpp)
 target_link_libraries(viscorough_tests PRIVATE viscorough::core GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(viscorough_tests)
