@@ -1,6 +1,7 @@
 #include "viscorough/history.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace viscorough {
@@ -22,6 +23,16 @@ double History::increment_weight(double time_step, double relaxation_time) const
   // (tau/dt)(1 - exp(-dt/tau)): exact integral of a linear ramp against exp.
   const double ratio = time_step / relaxation_time;
   return -std::expm1(-ratio) / ratio;
+}
+
+Eigen::MatrixXd History::state() const {
+  throw std::invalid_argument(
+      "the state (internal variables) exists only for history 'recursive'");
+}
+
+void History::set_state(const Eigen::MatrixXd&) {
+  throw std::invalid_argument(
+      "the state (internal variables) exists only for history 'recursive'");
 }
 
 RecursiveHistory::RecursiveHistory(const Material& material, Eigen::Index size,
@@ -59,6 +70,25 @@ void RecursiveHistory::commit(const Vector& pressure) {
     column = decay_[m] * column + weight_[m] * (pressure - previous_pressure_);
   }
   previous_pressure_ = pressure;
+}
+
+Eigen::MatrixXd RecursiveHistory::state() const {
+  Eigen::MatrixXd out(size_, internal_.cols() + 1);
+  out.leftCols(internal_.cols()) = internal_;
+  out.col(internal_.cols()) = previous_pressure_;
+  return out;
+}
+
+void RecursiveHistory::set_state(const Eigen::MatrixXd& state) {
+  if (state.rows() != size_ || state.cols() != internal_.cols() + 1) {
+    std::ostringstream message;
+    message << "state must be " << size_ << " x " << internal_.cols() + 1
+            << " (N x (M + 1)), got " << state.rows() << " x " << state.cols();
+    throw std::invalid_argument(message.str());
+  }
+  if (!state.allFinite()) throw std::invalid_argument("state must be finite");
+  internal_ = state.leftCols(internal_.cols());
+  previous_pressure_ = state.col(internal_.cols());
 }
 
 FullSumHistory::FullSumHistory(const Material& material, Eigen::Index size,

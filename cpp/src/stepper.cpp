@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 namespace viscorough {
 
@@ -32,6 +33,9 @@ Stepper::Stepper(const Vector& heights, double length, const Material& material,
   older_pressure_ = Vector::Zero(n);
   solution_.pressure = Vector::Zero(n);
   solution_.gap = Vector::Zero(n);
+  if (options_.warm_start_period > 0) {
+    recent_pressures_.assign(options_.warm_start_period + 1, Vector());
+  }
 }
 
 void Stepper::reset(Start start, Control control, double initial_value) {
@@ -43,6 +47,7 @@ void Stepper::reset(Start start, Control control, double initial_value) {
   }
   history_->reset(solution_.pressure);
   older_pressure_ = solution_.pressure;
+  seeded_ = false;
   last_time_step_ = 0.0;
   steps_taken_ = 0;
 }
@@ -64,7 +69,20 @@ StepRecord Stepper::step(double time, Control control, double value) {
   // Warm start: the pressure extrapolated linearly from the last two steps,
   // an O(dt^2) guess instead of the O(dt) of the last pressure alone.
   const Vector last_pressure = solution_.pressure;
-  if (steps_taken_ >= 2 && last_time_step_ > 0.0) {
+  const std::size_t period = options_.warm_start_period;
+  if (period > 0 && (steps_taken_ >= period + 1 || (seeded_ && steps_taken_ >= 1))) {
+    // The previous cycle's increment at this phase (a = steps_taken_).
+    const long long a = static_cast<long long>(steps_taken_);
+    const long long n_steps = static_cast<long long>(period);
+    const Vector& same_phase = recent_pressure(a - n_steps);
+    const Vector& before_same_phase = recent_pressure(a - n_steps - 1);
+    // Off the previous cycle's contact set the guess is zero, not the round-off
+    // of p^(a-1) - p^(a-n-1): a tiny positive p where the body has just lifted
+    // off puts that point's whole gap into the residual.
+    solution_.pressure =
+        (same_phase.array() > 0.0)
+            .select((last_pressure + (same_phase - before_same_phase)).cwiseMax(0.0), 0.0);
+  } else if (steps_taken_ >= 2 && last_time_step_ > 0.0) {
     const double ratio = time_step / last_time_step_;
     solution_.pressure =
         (last_pressure + ratio * (last_pressure - older_pressure_)).cwiseMax(0.0);
@@ -73,6 +91,7 @@ StepRecord Stepper::step(double time, Control control, double value) {
   older_pressure_ = last_pressure;
   last_time_step_ = time_step;
   history_->commit(solution_.pressure);
+  if (period > 0) recent_pressures_[steps_taken_ % (period + 1)] = solution_.pressure;
   creep_pressure_ = compliance * solution_.pressure + known_part_;
   last_time_ = time;
   ++steps_taken_;
@@ -86,6 +105,57 @@ StepRecord Stepper::step(double time, Control control, double value) {
   record.iterations = solution_.iterations;
   record.residual = solution_.residual;
   return record;
+}
+
+const Vector& Stepper::recent_pressure(long long step) const {
+  const long long slots = static_cast<long long>(recent_pressures_.size());
+  return recent_pressures_[static_cast<std::size_t>(((step % slots) + slots) % slots)];
+}
+
+std::vector<Vector> Stepper::last_cycle_pressures() const {
+  const std::size_t period = options_.warm_start_period;
+  std::vector<Vector> cycle;
+  if (period == 0 || steps_taken_ < period + 1) return cycle;
+  const long long last = static_cast<long long>(steps_taken_) - 1;
+  for (long long k = last - static_cast<long long>(period); k <= last; ++k) {
+    cycle.push_back(recent_pressure(k));
+  }
+  return cycle;
+}
+
+void Stepper::seed_warm_start(const std::vector<Vector>& cycle) {
+  const std::size_t period = options_.warm_start_period;
+  if (period == 0) {
+    throw std::invalid_argument("seed_warm_start needs warm_start_period > 0");
+  }
+  if (cycle.size() != period + 1) {
+    throw std::invalid_argument("seed_warm_start: need warm_start_period + 1 = " +
+                                std::to_string(period + 1) + " pressures, got " +
+                                std::to_string(cycle.size()));
+  }
+  for (const Vector& pressure : cycle) {
+    if (pressure.size() != heights_.size() || !pressure.allFinite()) {
+      throw std::invalid_argument(
+          "seed_warm_start: every pressure must have N finite values");
+    }
+  }
+  if (steps_taken_ != 0) {
+    throw std::invalid_argument("seed_warm_start: call it before the first step");
+  }
+  // Phase j of the seed plays step j - n, so that step a finds the phases a
+  // and a - 1 where the previous cycle would be.
+  const long long n_steps = static_cast<long long>(period);
+  for (long long j = 0; j <= n_steps; ++j) {
+    const long long slots = n_steps + 1;
+    recent_pressures_[static_cast<std::size_t>((((j - n_steps) % slots) + slots) % slots)] =
+        cycle[static_cast<std::size_t>(j)];
+  }
+  seeded_ = true;
+}
+
+void Stepper::set_state(const Eigen::MatrixXd& state) {
+  history_->set_state(state);
+  solution_.pressure = history_->previous_pressure().cwiseMax(0.0);
 }
 
 Vector Stepper::displacement() const {

@@ -36,17 +36,20 @@ void bind_stepper(py::module_& module) {
   py::class_<Stepper>(module, "Stepper")
       .def(py::init([](const Vector& heights, double length, const Material& material,
                        const std::string& scheme, const std::string& solver,
-                       const std::string& history, const SolverOptions& solver_options) {
+                       const std::string& history, const SolverOptions& solver_options,
+                       std::size_t warm_start_period) {
              StepperOptions options;
              options.scheme = parse_scheme(scheme);
              options.solver = solver;
              options.history = history;
              options.solver_options = solver_options;
+             options.warm_start_period = warm_start_period;
              return std::make_unique<Stepper>(heights, length, material, options);
            }),
            py::arg("heights"), py::arg("length"), py::arg("material"),
            py::arg("scheme") = "linear", py::arg("solver") = "cg",
-           py::arg("history") = "recursive", py::arg("solver_options") = SolverOptions())
+           py::arg("history") = "recursive", py::arg("solver_options") = SolverOptions(),
+           py::arg("warm_start_period") = 0)
       .def("reset", &Stepper::reset, py::arg("start"), py::arg("control"),
            py::arg("initial_value"), py::call_guard<py::gil_scoped_release>())
       .def(
@@ -73,6 +76,23 @@ void bind_stepper(py::module_& module) {
           },
           py::arg("times"), py::arg("control"), py::arg("values"),
           py::arg("keep") = std::vector<std::size_t>{})
+      .def("state", &Stepper::state)
+      .def("set_state", &Stepper::set_state, py::arg("state"))
+      .def("last_cycle_pressures",
+           [](const Stepper& stepper) {
+             return stack(stepper.last_cycle_pressures(),
+                          static_cast<py::ssize_t>(stepper.kernel().size()));
+           })
+      .def(
+          "seed_warm_start",
+          [](Stepper& stepper, const Eigen::MatrixXd& cycle) {
+            std::vector<Vector> rows;
+            for (Eigen::Index k = 0; k < cycle.rows(); ++k) {
+              rows.push_back(cycle.row(k).transpose());
+            }
+            stepper.seed_warm_start(rows);
+          },
+          py::arg("cycle"))
       .def_property_readonly("pressure", &Stepper::pressure)
       .def_property_readonly("gap", &Stepper::gap)
       .def("displacement", &Stepper::displacement)

@@ -322,6 +322,104 @@ TEST(Stepper, RecursiveAndFullSumHistoriesGiveTheSameRun) {
   }
 }
 
+// A periodic law sampled uniformly: the previous-cycle warm start changes only
+// the first guess, so the run is the same to solver tolerance, and once the
+// cycle is steady the guess is nearly exact, so the solves are much shorter.
+TEST(Stepper, PreviousCycleWarmStartGivesTheSameRunInFewerIterations) {
+  const Eigen::Index n = 512;
+  const Vector heights = viscorough_test::rough_profile(n, 7u, 4, 64, 0.6) * 1.0e-6;
+  const Material material =
+      viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
+  const int steps_per_cycle = 16, cycles = 6;
+  const double period = 2.0 * M_PI * kTau / 6.8;  // Omega = 6.8, the paper's
+  std::vector<double> times, separations;
+  for (int k = 0; k <= steps_per_cycle * cycles; ++k) {
+    times.push_back(period * k / steps_per_cycle);
+    separations.push_back(0.35e-6 * (1.0 - 0.1 * std::sin(2.0 * M_PI * k /
+                                                           steps_per_cycle)));
+  }
+  StepperOptions extrapolating = options_with(Scheme::linear);
+  extrapolating.solver_options.tolerance = 1e-10;
+  StepperOptions periodic = extrapolating;
+  periodic.warm_start_period = steps_per_cycle;
+  Stepper plain(heights, kLength, material, extrapolating);
+  Stepper cyclic(heights, kLength, material, periodic);
+  plain.reset(Start::relaxed, Control::mean_gap, separations[0]);
+  cyclic.reset(Start::relaxed, Control::mean_gap, separations[0]);
+  const auto a = plain.run(times, Control::mean_gap, separations, {});
+  const auto b = cyclic.run(times, Control::mean_gap, separations, {});
+  double worst_load = 0.0;
+  long last_cycle_plain = 0, last_cycle_cyclic = 0;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    worst_load = worst_of(worst_load, std::abs(b.load[k] / a.load[k] - 1.0));
+    if (k > times.size() - 1 - steps_per_cycle) {
+      last_cycle_plain += a.iterations[k];
+      last_cycle_cyclic += b.iterations[k];
+    }
+    // The first cycle (and the step after it) has no previous cycle to use.
+    if (k <= static_cast<std::size_t>(steps_per_cycle)) {
+      EXPECT_EQ(a.iterations[k], b.iterations[k]) << "step " << k;
+    }
+  }
+  report("previous-cycle vs extrapolated warm start: load", worst_load);
+  report("iterations over the last cycle, extrapolated", last_cycle_plain);
+  report("iterations over the last cycle, previous cycle", last_cycle_cyclic);
+  // Measured: loads 5.5e-10 apart (tol 1e-10 on the gap; the inverse kernel
+  // amplifies it in p, as in the tests above); last cycle 283 against 42
+  // iterations. Bounds: 20x the load difference, half the iterations.
+  EXPECT_LT(worst_load, 1e-8);
+  EXPECT_LT(2 * last_cycle_cyclic, last_cycle_plain);
+}
+
+// The state (internal variables and last pressure) is everything the future
+// depends on: a fresh stepper given another's state continues its run.
+TEST(Stepper, StateCarriesTheRunOverToAnotherStepper) {
+  const Eigen::Index n = 256;
+  const Vector heights = viscorough_test::rough_profile(n, 5u, 2, 32, 0.7) * 1.0e-6;
+  Material material;  // two creep terms: J(0) = 1/E0 - 0.3/E0 - 0.5/E0
+  material.rubbery_modulus = kRubbery;
+  material.creep_coefficients = {0.3 / kRubbery, 0.5 / kRubbery};
+  material.relaxation_times = {0.02, 0.3};
+  material.poisson_ratio = kPoisson;
+  std::vector<double> times, separations;
+  for (int k = 0; k < 30; ++k) {
+    times.push_back(0.01 * k);
+    separations.push_back(0.4e-6 * (1.0 - 0.2 * std::sin(0.3 * k)));
+  }
+  const std::vector<double> first_times(times.begin(), times.begin() + 20);
+  const std::vector<double> first_values(separations.begin(), separations.begin() + 20);
+  const std::vector<double> later_times(times.begin() + 20, times.end());
+  const std::vector<double> later_values(separations.begin() + 20, separations.end());
+  Stepper whole(heights, kLength, material, options_with(Scheme::linear));
+  whole.reset(Start::virgin, Control::mean_gap, 0.0);
+  whole.run(first_times, Control::mean_gap, first_values, {});
+  const Eigen::MatrixXd state = whole.state();
+  ASSERT_EQ(state.rows(), n);
+  ASSERT_EQ(state.cols(), 3);  // two Prony terms and the last pressure
+  EXPECT_EQ(state.col(2), whole.pressure());
+  const auto continued = whole.run(later_times, Control::mean_gap, later_values, {});
+
+  Stepper fresh(heights, kLength, material, options_with(Scheme::linear));
+  fresh.reset(Start::virgin, Control::mean_gap, 0.0);
+  fresh.step(0.0, Control::mean_gap, first_values[0]);  // so the next step is not a jump
+  fresh.set_state(state);
+  // Its clock is its own; only the step sizes matter to the recursion.
+  std::vector<double> shifted;
+  for (double t : later_times) shifted.push_back(t - first_times.back());
+  const auto resumed = fresh.run(shifted, Control::mean_gap, later_values, {});
+  double worst_load = 0.0;
+  for (std::size_t k = 0; k < later_times.size(); ++k) {
+    worst_load = worst_of(worst_load, std::abs(resumed.load[k] / continued.load[k] - 1.0));
+  }
+  report("run continued through state()/set_state(): load", worst_load);
+  // Measured: 7.3e-14 (the warm starts differ, tol 1e-12).
+  EXPECT_LT(worst_load, 1e-10);
+
+  EXPECT_THROW(fresh.set_state(Eigen::MatrixXd::Zero(n, 2)), std::invalid_argument);
+  Stepper full_sum(heights, kLength, material, options_with(Scheme::linear, "full-sum"));
+  EXPECT_THROW(full_sum.state(), std::invalid_argument);
+}
+
 // run() records what step() returns, and keeps the fields at the asked steps.
 TEST(Stepper, RunRecordsEveryStepAndKeepsAskedFields) {
   const Eigen::Index n = 64;

@@ -38,6 +38,13 @@ class History {
   virtual double prepare(double time_step, Vector& known_part) = 0;
   /// Accept the pressure of the prepared step.
   virtual void commit(const Vector& pressure) = 0;
+  /// Whether state()/set_state() are available (the recursion only).
+  virtual bool has_state() const { return false; }
+  /// Everything the future depends on, N x (M + 1): the internal variables
+  /// q_1..q_M, then the last committed pressure (all Pa).
+  virtual Eigen::MatrixXd state() const;
+  /// Replace the state (same layout), e.g. extrapolated to the periodic steady state.
+  virtual void set_state(const Eigen::MatrixXd& state);
 
   const Vector& previous_pressure() const { return previous_pressure_; }
   const Material& material() const { return material_; }
@@ -61,6 +68,9 @@ class RecursiveHistory final : public History {
   void reset(const Vector& previous_pressure) override;
   double prepare(double time_step, Vector& known_part) override;
   void commit(const Vector& pressure) override;
+  bool has_state() const override { return true; }
+  Eigen::MatrixXd state() const override;
+  void set_state(const Eigen::MatrixXd& state) override;
   const Eigen::MatrixXd& internal_variables() const { return internal_; }
 
  private:

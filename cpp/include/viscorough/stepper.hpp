@@ -24,6 +24,11 @@ struct StepperOptions {
   std::string history = "recursive";     ///< "recursive" or "full-sum"
   SolverOptions solver_options;
   std::vector<double> boundary_factor;   ///< S(q_k), k = 0..N/2; empty: half-plane
+  /// Steps per period when the steps sample a periodic law uniformly (0: not
+  /// periodic). Then, from the second cycle on, each step is warm-started from
+  /// the previous cycle: p^(a-1) + (p^(a-n) - p^(a-n-1)), exact in the steady
+  /// state, instead of the linear extrapolation in time. Costs n + 1 fields.
+  std::size_t warm_start_period = 0;
 };
 
 /// Observables of one step (SI units).
@@ -65,6 +70,19 @@ class Stepper {
   RunRecord run(const std::vector<double>& times, Control control,
                 const std::vector<double>& values, const std::vector<std::size_t>& keep);
 
+  /// History state after the last step (History::state); N x (M + 1).
+  Eigen::MatrixXd state() const { return history_->state(); }
+  /// Replace the history state; the next step's warm start is the new last
+  /// pressure (the state's last column) plus the usual increment.
+  void set_state(const Eigen::MatrixXd& state);
+  /// The pressures of the last full period, oldest first (warm_start_period + 1
+  /// fields: phases 0..n); empty before a full period has been stepped.
+  std::vector<Vector> last_cycle_pressures() const;
+  /// Take `cycle` (phases 0..n, as last_cycle_pressures() gives) as the previous
+  /// cycle for the previous-cycle warm start of the steps to come, e.g. the
+  /// steady cycle of a neighbouring frequency. Call after reset() / set_state().
+  void seed_warm_start(const std::vector<Vector>& cycle);
+
   const Vector& pressure() const { return solution_.pressure; }
   /// u = G * w (m, zero mean, positive into the solid) at the last step.
   Vector displacement() const;
@@ -81,6 +99,9 @@ class Stepper {
   std::unique_ptr<ContactSolver> solver_;
   ContactSolution solution_;
   Vector known_part_, shifted_heights_, creep_pressure_, older_pressure_;
+  std::vector<Vector> recent_pressures_;  // step k in slot k mod (period + 1)
+  bool seeded_ = false;                   // slots of steps -n..0 hold a seed cycle
+  const Vector& recent_pressure(long long step) const;
   double last_time_ = 0.0, last_time_step_ = 0.0;
   std::size_t steps_taken_ = 0;
 };
