@@ -49,6 +49,10 @@ class SinusoidalSeparation:
     def __call__(self, t) -> np.ndarray:
         return self.mean - self.amplitude * np.sin(self.omega * np.asarray(t, float))
 
+    def rate(self, t) -> np.ndarray:
+        """ds/dt (m/s), exact: what the dissipated work is integrated against."""
+        return -self.amplitude * self.omega * np.cos(self.omega * np.asarray(t, float))
+
     def default_times(self) -> Optional[np.ndarray]:
         return None
 

@@ -16,6 +16,7 @@ __all__ = [
     "simulate",
     "elastic_contact",
     "Result",
+    "State",
     "ElasticSolution",
     "ConvergenceError",
     "SCHEMES",
@@ -31,6 +32,7 @@ SOLVERS = ("cg", "active-set")
 PRECONDITIONERS = ("patch", "fft", "none")
 HISTORIES = ("recursive", "full-sum")
 STARTS = ("virgin", "relaxed")
+WARM_STARTS = ("previous-cycle", "extrapolate")
 
 Law = Union[SinusoidalSeparation, SeparationHistory, LoadHistory]
 
@@ -70,6 +72,7 @@ class Result:
     steps_per_cycle: Optional[int] = None
     cycles: Optional[int] = None
     options: dict = field(default_factory=dict)
+    final_state: Optional[State] = None
 
     @property
     def contact_fraction(self) -> np.ndarray:
@@ -84,20 +87,45 @@ class Result:
         completed = (self.time.size - 1) // n
         return [slice(c * n, (c + 1) * n + 1) for c in range(completed)]
 
-    def dissipated_work(self) -> np.ndarray:
+    def dissipated_work(self, quadrature: str = "time") -> np.ndarray:
         """W per completed cycle (J/m): W = closed integral of P d(-s) >= 0.
 
-        Trapezoid rule over the steps of each cycle (DESIGN.md section 5).
+        quadrature "time" (default): W = -integral of P(t) ds/dt dt by the
+        trapezoid rule in t with the law's exact ds/dt. On a steady cycle the
+        integrand is periodic and this rule converges faster than any power of
+        dt, leaving only the time scheme's error. "separation": the trapezoid
+        rule in s (the area of the sampled P-s polygon, DESIGN.md section 5);
+        for the sinusoid it equals "time" with ds/dt replaced by its central
+        difference, i.e. W times sinc(2 pi / steps_per_cycle): -0.16 % at 64
+        steps, -0.64 % at 32.
         """
+        _check_choice("quadrature", quadrature, ("time", "separation"))
         works = []
         for part in self.cycle_slices():
-            load = self.load[part]
-            separation = self.separation[part]
-            works.append(-np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(separation)))
+            works.append(_cycle_work(self.time[part], self.load[part],
+                                     self.separation[part], self.law, quadrature))
         return np.asarray(works)
 
     def last_cycle(self) -> slice:
         return self.cycle_slices()[-1]
+
+
+@dataclass
+class State:
+    """The body at the end of a run: what `simulate(..., start=state)` continues.
+
+    history: N x (M + 1), the internal variables q_1..q_M and the last pressure
+    (Pa, DESIGN.md section 3): everything the future depends on.
+    cycle_pressures: the pressures of the last cycle, phases 0..n ((n + 1) x N,
+    Pa) when the run had a periodic grid of n = steps_per_cycle steps; a run
+    started from this state with the same steps_per_cycle warm-starts its first
+    cycle from them. None otherwise.
+    """
+
+    history: np.ndarray
+    separation: float
+    cycle_pressures: Optional[np.ndarray] = None
+    steps_per_cycle: Optional[int] = None
 
 
 @dataclass
@@ -223,13 +251,14 @@ def simulate(
     scheme: str = "linear",
     solver: str = "cg",
     history: str = "recursive",
-    start: str = "virgin",
+    start: Union[str, State] = "virgin",
     tol: float = 1e-10,
     steady_tol: float = 1e-4,
     keep_fields=None,
     max_cycles: int = 200,
     max_iterations: int = 20000,
     preconditioner: str = "patch",
+    warm_start: str = "previous-cycle",
 ) -> Result:
     """Step the viscoelastic contact through the law (DESIGN.md section 3).
 
@@ -244,6 +273,20 @@ def simulate(
     preconditioner (solver="cg" under separation control): "patch" (two-level:
     exact per contact patch plus patch levels; the default), "fft" (inverse
     kernel) or "none" (plain projected CG).
+
+    start: "virgin" (unloaded body), "relaxed" (a long hold at s(0)), or a
+    State (`result.final_state` of an earlier run on the same profile and
+    material, history="recursive"): the body continues from it, and a periodic
+    run with the same steps_per_cycle takes its last cycle as the previous one
+    for the warm start. Starting a frequency's run from the steady state of a
+    neighbouring frequency reaches its own steady state in fewer cycles.
+
+    warm_start: the first guess of each contact solve. "previous-cycle" (periodic
+    law on the default grid): from the second cycle on, the last pressure plus
+    the increment the previous cycle took at the same phase, exact once the
+    cycle is steady; before that, and for any other grid, the linear
+    extrapolation of the last two pressures ("extrapolate"). Only the iteration
+    count depends on it, never the solution (to tol).
     """
     if not isinstance(profile, Profile):
         raise TypeError("profile must be a viscorough.Profile")
@@ -255,8 +298,10 @@ def simulate(
     _check_choice("scheme", scheme, SCHEMES)
     _check_choice("solver", solver, SOLVERS)
     _check_choice("history", history, HISTORIES)
-    _check_choice("start", start, STARTS)
+    if not isinstance(start, State):
+        _check_choice("start", start, STARTS)
     _check_tolerance("steady_tol", steady_tol)
+    _check_choice("warm_start", warm_start, WARM_STARTS)
     options = _solver_options(tol, max_iterations, preconditioner)
     control = _core.Control.load if law.control == "load" else _core.Control.mean_gap
 
@@ -281,9 +326,11 @@ def simulate(
         times = law.default_times()
     keep_fields = _check_keep_fields(keep_fields, steps_per_cycle_used is not None)
 
+    periodic_warm_start = steps_per_cycle_used is not None and warm_start == "previous-cycle"
     stepper = _core.Stepper(
         profile.heights, profile.length, material.to_core(), scheme=scheme,
         solver=solver, history=history, solver_options=options,
+        warm_start_period=steps_per_cycle_used if periodic_warm_start else 0,
     )
 
     def run_chunk(chunk_times: np.ndarray, keep: np.ndarray) -> dict:
@@ -292,6 +339,15 @@ def simulate(
 
     def initial(first_time: float) -> None:
         value = float(law(np.asarray([first_time]))[0])
+        if isinstance(start, State):
+            # The first step (at time 0, a jump) then leaves the body as it is
+            # when the control there is the state's: s(0) = state.separation.
+            stepper.reset(_core.Start.virgin, control, value)
+            stepper.set_state(start.history)
+            if (periodic_warm_start and start.cycle_pressures is not None
+                    and start.steps_per_cycle == steps_per_cycle_used):
+                stepper.seed_warm_start(start.cycle_pressures)
+            return
         stepper.reset(_core.Start.relaxed if start == "relaxed" else _core.Start.virgin,
                       control, value)
 
@@ -328,6 +384,15 @@ def simulate(
         [chunk_times[record["field_steps"].astype(int)] for chunk_times, record in chunks]
     )
     n_points = profile.size
+    final_state = None
+    if history == "recursive":
+        cycle_pressures = stepper.last_cycle_pressures() if periodic_warm_start else None
+        final_state = State(
+            history=stepper.state(), separation=float(gather("mean_gap")[-1]),
+            cycle_pressures=cycle_pressures if cycle_pressures is not None
+            and cycle_pressures.size else None,
+            steps_per_cycle=steps_per_cycle_used,
+        )
     return Result(
         time=all_times,
         separation=gather("mean_gap"),
@@ -343,15 +408,51 @@ def simulate(
         law=law,
         steps_per_cycle=steps_per_cycle_used,
         cycles=completed_cycles,
-        options=dict(scheme=scheme, solver=solver, history=history, start=start,
-                     tol=tol, steady_tol=steady_tol),
+        options=dict(scheme=scheme, solver=solver, history=history,
+                     start=start if isinstance(start, str) else "state",
+                     tol=tol, steady_tol=steady_tol, warm_start=warm_start),
+        final_state=final_state,
     )
+
+
+def _cycle_work(times, load, separation, law, quadrature="time") -> float:
+    """W = closed integral of P d(-s) over the steps of one cycle (both ends)."""
+    if quadrature == "time":
+        if not hasattr(law, "rate"):
+            raise ValueError("quadrature='time' needs a law with an exact rate "
+                             "ds/dt; use quadrature='separation'")
+        integrand = -load * law.rate(times)
+        return float(np.sum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(times)))
+    return float(-np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(separation)))
 
 
 def _drop_fields(record: dict, keep_last: bool) -> None:
     rows = slice(-1, None) if keep_last else slice(0, 0)
     for key in ("pressure", "displacement", "field_steps"):
         record[key] = record[key][rows]
+
+
+def _steady(works, steady_tol) -> bool:
+    """Whether the last cycle's W is within steady_tol (relative) of the limit.
+
+    The last change must be below steady_tol, and so must the rest of a
+    geometric tail: the transient decays by a ratio r per cycle (measured from
+    the last two changes; about 0.5 at Omega = 46 and 0.05 at 6.8 on the paper's
+    base case), so W still moves by change r / (1 - r) after this cycle.
+    """
+    if len(works) < 2:
+        return False
+    change = abs(works[-1] - works[-2])
+    if works[-1] == works[-2]:
+        return True
+    if change > steady_tol * abs(works[-1]):
+        return False
+    if len(works) < 3 or works[-2] == works[-3]:
+        return True
+    ratio = change / abs(works[-2] - works[-3])
+    if ratio >= 1.0:
+        return False
+    return change * ratio / (1.0 - ratio) <= steady_tol * abs(works[-1])
 
 
 def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fields):
@@ -392,12 +493,11 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
         chunks.append((cycle_times, record))
         load = np.concatenate([[previous_tail[0]], record["load"]])
         separation = np.concatenate([[previous_tail[1]], record["mean_gap"]])
+        times = np.concatenate([[cycle_times[0] - dt], cycle_times])
         previous_tail = (load[-1], separation[-1])
-        works.append(-np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(separation)))
-        if len(works) >= 2:
-            change = abs(works[-1] - works[-2])
-            if change <= steady_tol * abs(works[-1]) or works[-1] == works[-2]:
-                return chunks, len(works)
+        works.append(_cycle_work(times, load, separation, law))
+        if _steady(works, steady_tol):
+            return chunks, len(works)
     error = ConvergenceError(
         f"no periodic steady state after max_cycles={max_cycles} cycles: W changed "
         f"by {abs(works[-1] - works[-2]):.3e} J/m (relative "

@@ -44,15 +44,21 @@ def sweep(profile):
 
 
 def test_sign_convention_and_trapezoid(profile):
-    # W = ∮ P d(−s) by the trapezoid rule over the stored steps of each cycle,
-    # recomputed here from the arrays; loading (s falling) must lie above
-    # unloading in the P–s plane, so that W > 0.
+    # W = ∮ P d(−s) = −∫ P ds/dt dt by the trapezoid rule in t over the stored
+    # steps of each cycle, ds/dt = −Δs ω cos(ωt) exact; "separation": the
+    # trapezoid rule in s. Both recomputed here from the arrays; loading (s
+    # falling) must lie above unloading in the P–s plane, so that W > 0.
     result = steady_run(profile, 6.8)
     part = result.last_cycle()
-    load, separation = result.load[part], result.separation[part]
-    by_hand = -np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(separation))
-    assert result.dissipated_work()[-1] == pytest.approx(by_hand, rel=1e-14)
-    assert by_hand > 0
+    load, separation, times = result.load[part], result.separation[part], result.time[part]
+    law = result.law
+    integrand = load * law.amplitude * law.omega * np.cos(law.omega * times)
+    by_hand = np.sum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(times))
+    assert result.dissipated_work()[-1] == pytest.approx(by_hand, rel=1e-13)
+    in_separation = -np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(separation))
+    assert result.dissipated_work("separation")[-1] == pytest.approx(in_separation,
+                                                                     rel=1e-14)
+    assert by_hand > 0 and in_separation > 0
     falling = np.diff(separation) < 0
     middle_load = 0.5 * (load[1:] + load[:-1])
     middle_gap = 0.5 * (separation[1:] + separation[:-1])

@@ -166,11 +166,14 @@ def test_hysteresis_loops(tmp_path, result):
             end = np.flatnonzero((x == arrow.xy[0]) & (y == arrow.xy[1]))
             assert start.size and end.size and end.max() > start.min()
     # The separation closes the loop, and the loop of (a) encloses W~ (shoelace
-    # area of the closed polygon, the same trapezoid rule as W = closed int P d(-s)).
+    # area of the closed polygon, the trapezoid rule in s of W = closed int P d(-s)).
     assert separation[0] == pytest.approx(separation[-1], rel=1e-12)
     enclosed = 0.5 * np.sum((load[1:] + load[:-1]) * -np.diff(separation))
-    assert enclosed == pytest.approx(result.dissipated_work()[-1] / (E0 * h_rms**2))
-    assert f"{enclosed:.4g}" in figure.axes[0].texts[-1].get_text()
+    assert enclosed == pytest.approx(
+        result.dissipated_work("separation")[-1] / (E0 * h_rms**2))
+    # The label quotes W~ itself (the default quadrature, in time).
+    work = result.dissipated_work()[-1] / (E0 * h_rms**2)
+    assert f"{work:.4g}" in figure.axes[0].texts[-1].get_text()
 
 
 def test_hysteresis_needs_cycles(result):

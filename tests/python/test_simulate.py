@@ -8,11 +8,14 @@ elastic E0 solution for the relaxed start at a constant separation.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import viscorough as vr
 from conftest import make_rough_profile, paper_material
+from viscorough.simulate import _steady
 
 STEPS = 16
 
@@ -30,12 +33,12 @@ def paper_law(profile, omega=6.8):
 # --- the steady state -----------------------------------------------------------------
 
 
-# Measured: relative change of W between the last two cycles at stop, and the
-# drift of W from there to 30 cycles later, at steady_tol 1e-3 / 1e-4 / 1e-6
-# (32 steps per cycle, both starts): Ω = 6.8 stops after 3-6 cycles, drift
-# <= 1.7e-5 / 1.1e-6 / 9.4e-9; Ω = 30 after 6-15 cycles, drift <= 5.7e-4 /
-# 5.3e-5 / 8.6e-7, i.e. at most 0.6 steady_tol (W converges geometrically,
-# ratio ~0.45 per cycle at Ω = 30).
+# The stopping rule: the last change of W below steady_tol, and so the tail
+# change r / (1 - r) of the geometric transient. Measured (32 steps, 256 points,
+# both starts): W at stop against W 30 cycles later, relative, at steady_tol
+# 1e-4 / 1e-6: Ω = 6.8 (stops after 4 / 6 cycles) 1.2e-6 / 9.9e-9; Ω = 30
+# (r ~ 0.45, 9-10 / 15 cycles) 5.3e-5 / 8.6e-7, i.e. up to 0.86 steady_tol: the
+# promise of the rule, with no slack beyond it.
 @pytest.mark.parametrize("start", ["virgin", "relaxed"])
 @pytest.mark.parametrize("omega, steady_tol", [(6.8, 1e-4), (30.0, 1e-4), (30.0, 1e-6)])
 def test_cycles_none_reaches_the_steady_state(profile, omega, steady_tol, start):
@@ -48,17 +51,35 @@ def test_cycles_none_reaches_the_steady_state(profile, omega, steady_tol, start)
     assert result.time.size == 32 * cycles + 1
     grid = law.period / 32 * np.arange(result.time.size)
     np.testing.assert_allclose(result.time, grid, rtol=1e-13, atol=0)
-    # It stopped at the first cycle that met the criterion.
-    changes = np.abs(np.diff(works)) / np.abs(works[1:])
-    assert changes[-1] <= steady_tol
-    assert np.all(changes[:-1] > steady_tol)
+    # It stopped at the first cycle that met the rule.
+    assert _steady(list(works), steady_tol)
+    assert not any(_steady(list(works[:k]), steady_tol) for k in range(2, cycles))
     # A fixed-cycle run is the same computation (measured: identical; 20 tol of
     # slack should FFTW pick another plan), and later cycles stay put.
     longer = vr.simulate(profile, paper_material(), law, steps_per_cycle=32,
                          cycles=cycles + 30, start=start)
     np.testing.assert_allclose(longer.load[: result.load.size], result.load, rtol=2e-9)
     steady = longer.dissipated_work()[-1]
-    assert works[-1] == pytest.approx(steady, rel=2 * steady_tol)
+    assert works[-1] == pytest.approx(steady, rel=steady_tol)
+
+
+@pytest.mark.parametrize("ratio", [0.05, 0.5, 0.9, -0.6])
+def test_steady_rule_on_geometric_transients(ratio):
+    # W_k = W + A r^k: the rule must stop within steady_tol of W, and not
+    # earlier than the last change alone would allow.
+    limit, amplitude, steady_tol = 2.0, 0.5, 1e-4
+    works = []
+    for k in range(400):
+        works.append(limit + amplitude * ratio**k)
+        if _steady(works, steady_tol):
+            break
+    else:
+        pytest.fail("never stopped")
+    assert abs(works[-1] - limit) <= steady_tol * abs(works[-1])
+    assert abs(works[-1] - works[-2]) <= steady_tol * abs(works[-1])
+    # The tail, not the change, decides when r > 1/2 (a slow transient).
+    if ratio >= 0.5:
+        assert abs(works[-2] - limit) > steady_tol * abs(works[-2]) or ratio == 0.5
 
 
 def test_no_steady_state_within_max_cycles_raises(profile):
@@ -188,3 +209,97 @@ def test_relaxed_start_is_the_long_hold_state(profile, scheme):
     elastic = vr.elastic_contact(profile, E=material.E0, nu=material.nu, separation=s0)
     np.testing.assert_allclose(result.load, elastic.load, rtol=1e-8)
     np.testing.assert_array_equal(result.contact_area, elastic.contact_area)
+
+
+# --- warm start, continuing from a state, the quadrature of W ----------------------
+
+
+def test_previous_cycle_warm_start_changes_only_the_iterations(profile):
+    law = paper_law(profile)
+    runs = {warm_start: vr.simulate(profile, paper_material(), law, steps_per_cycle=32,
+                                    cycles=6, start="relaxed", warm_start=warm_start)
+            for warm_start in ("previous-cycle", "extrapolate")}
+    cyclic, plain = runs["previous-cycle"], runs["extrapolate"]
+    # Measured: loads 1.1e-9 apart (tol 1e-10 on the gap; the inverse kernel
+    # amplifies it in p); iterations over the last cycle 64 against 441. The
+    # first cycle has no previous one: identical solves.
+    np.testing.assert_allclose(cyclic.load, plain.load, rtol=1e-8)
+    np.testing.assert_array_equal(cyclic.iterations[:33], plain.iterations[:33])
+    assert 2 * cyclic.iterations[-32:].sum() < plain.iterations[-32:].sum()
+    assert cyclic.options["warm_start"] == "previous-cycle"
+    with pytest.raises(ValueError, match="warm_start"):
+        vr.simulate(profile, paper_material(), law, cycles=1, warm_start="guess")
+
+
+def test_final_state_continues_the_run(profile):
+    # Truth: one run of three cycles. Two cycles, then one more from the state.
+    law = paper_law(profile)
+    material = paper_material()
+    whole = vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=3,
+                        start="relaxed")
+    first = vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=2,
+                        start="relaxed")
+    state = first.final_state
+    assert state.history.shape == (profile.size, 2)
+    assert state.cycle_pressures.shape == (STEPS + 1, profile.size)
+    assert state.separation == pytest.approx(law(2 * law.period), rel=1e-14)
+    later = vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=1,
+                        start=state)
+    assert later.options["start"] == "state"
+    # The step at t = 0 is a jump at the state's own separation: it leaves the
+    # body as it was. Measured: the load identical, the cycle 1.1e-15 from the
+    # whole run's (the same arithmetic); bounds what tol = 1e-10 would allow.
+    assert later.load[0] == pytest.approx(first.load[-1], rel=1e-9)
+    np.testing.assert_allclose(later.load, whole.load[2 * STEPS:], rtol=1e-8)
+    # Its first cycle was warm-started from the state's last cycle: as many
+    # iterations as the third cycle of the whole run, far fewer than without.
+    unseeded = vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=1,
+                           start=dataclasses.replace(state, cycle_pressures=None))
+    # Measured: 122, the same as the whole run's third cycle, against 247.
+    assert later.iterations[1:].sum() <= 1.1 * whole.iterations[2 * STEPS + 1:].sum()
+    assert later.iterations[1:].sum() < 0.75 * unseeded.iterations[1:].sum()
+
+
+def test_start_from_a_steady_state_is_steady_at_once(profile):
+    law = paper_law(profile, 30.0)
+    material = paper_material()
+    steady = vr.simulate(profile, material, law, steps_per_cycle=32, cycles=None,
+                         steady_tol=1e-6, start="relaxed")
+    again = vr.simulate(profile, material, law, steps_per_cycle=32, cycles=None,
+                        steady_tol=1e-4, start=steady.final_state)
+    # Measured: 2 cycles (against 15 from the relaxed start), W 5.3e-7 apart:
+    # both runs are within their steady_tol of the same limit.
+    assert again.cycles == 2
+    assert again.dissipated_work()[-1] == pytest.approx(steady.dissipated_work()[-1],
+                                                        rel=1e-6 + 1e-4)
+
+
+def test_bad_states_raise(profile):
+    law = paper_law(profile)
+    state = vr.simulate(profile, paper_material(), law, steps_per_cycle=STEPS,
+                        cycles=1).final_state
+    other = make_rough_profile(128)
+    with pytest.raises(ValueError, match="state must be 128 x 2"):
+        vr.simulate(other, paper_material(), law, cycles=1, start=state)
+    with pytest.raises(ValueError, match="recursive"):
+        vr.simulate(profile, paper_material(), law, cycles=1, start=state,
+                    history="full-sum")
+    with pytest.raises(ValueError, match="start must be one of"):
+        vr.simulate(profile, paper_material(), law, cycles=1, start="warm")
+
+
+def test_work_quadratures_differ_by_the_sinc_factor(profile):
+    # On a periodic cycle the trapezoid rule in s is the one in t with ds/dt
+    # replaced by its central difference: W_s = W_t sin(w dt) / (w dt).
+    for steps in (16, 64):
+        result = vr.simulate(profile, paper_material(), paper_law(profile),
+                             steps_per_cycle=steps, cycles=None, steady_tol=1e-8,
+                             start="relaxed")
+        in_time = result.dissipated_work()[-1]
+        in_separation = result.dissipated_work("separation")[-1]
+        angle = 2 * np.pi / steps
+        # Measured: 2.7e-15 / 1.8e-15 relative (exact but for P(T) - P(0), which
+        # steady_tol = 1e-8 keeps below 1e-8 P).
+        assert in_separation == pytest.approx(in_time * np.sin(angle) / angle, rel=1e-9)
+    with pytest.raises(ValueError, match="quadrature"):
+        result.dissipated_work("simpson")
