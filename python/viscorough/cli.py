@@ -43,6 +43,11 @@ def _add_execution(parser: argparse.ArgumentParser) -> None:
                        help="run the cases in this process, one after another")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar")
+    parser.add_argument("--no-similarity", action="store_true",
+                        help="compute every case; by default, cases that differ "
+                             "only in h_rms or m2 (the same realization and H: "
+                             "the same dimensionless problem) are computed once "
+                             "and stored as copies, with solver_calls 0")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -142,7 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _execution(args) -> dict:
-    options = dict(progress=not args.no_progress)
+    options = dict(progress=not args.no_progress,
+                   similarity=not args.no_similarity)
     if args.scheduler:
         options["scheduler"] = args.scheduler
     elif args.serial:

@@ -11,10 +11,18 @@ Where cases run (:func:`run_study`): a local process pool, one worker per core
 in, or ``scheduler="tcp://host:port"``); or this process (``serial=True``:
 debugging, profiling, tests). Results come back to this process, which alone
 writes the store, case by case as they finish (:mod:`viscorough.store`).
+
+Similar cases (``similarity=True``, the default): cases with the same
+:meth:`Study.similarity_key` pose the same dimensionless problem (h_rms and
+m2 only rescale the profile), so one of each group is computed and the others
+are stored as copies of its results, with their own point, seed and
+wavelength and with solver_calls, wall_time and cpu_time 0. A group with a
+member already in the store (a resumed run) is copied from the store.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 import os
 import sys
@@ -22,7 +30,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Iterator, List, Optional, Tuple
+from typing import Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
@@ -236,6 +244,7 @@ def run_study(
     serial: bool = False,
     progress: bool = True,
     overwrite: bool = False,
+    similarity: bool = True,
 ):
     """Run every case of `study` not yet in the store at path `store`; returns
     the results as an xarray Dataset (see :mod:`viscorough.store`).
@@ -249,6 +258,9 @@ def run_study(
     Dask scheduler to connect to; client: a dask.distributed.Client to use
     (workers must have viscorough installed). serial: run in this process.
     progress: a tqdm bar (cases done, rate, time left) on stderr.
+    similarity: compute one case per group of equal Study.similarity_key and
+    store the others as its copies (see the module docstring); False computes
+    every case.
     """
     from .store import ResultStore
 
@@ -267,49 +279,151 @@ def run_study(
         total = len(study.cases())
         if pending:
             _run_pending(study, results, pending, total, workers, scheduler, client,
-                         serial, progress)
+                         serial, progress, similarity)
         return results.dataset()
 
 
+@dataclass
+class _Plan:
+    """What a run does with the pending cases (:func:`_plan`)."""
+
+    compute: List[Case]  # in the study's order
+    copies: Dict[Case, List[Case]]  # computed case -> pending cases that copy it
+    from_store: List[Tuple[Case, Case]]  # (pending case, stored case it copies)
+
+    @property
+    def copied(self) -> int:
+        return len(self.from_store) + sum(map(len, self.copies.values()))
+
+
+def _plan(study: Study, pending: List[Case], status: np.ndarray,
+          similarity: bool) -> _Plan:
+    """Group the pending cases by similarity key: a stored member of the group
+    is copied; otherwise its first pending case is computed for all of them."""
+    if not similarity:
+        return _Plan(list(pending), {}, [])
+    from .store import STATUS_DONE
+
+    keys = {case: study.similarity_key(*case) for case in study.cases()}
+    stored = {}  # key -> a finished case (first in the study's order)
+    for case, key in keys.items():
+        if key is not None and status[case] == STATUS_DONE:
+            stored.setdefault(key, case)
+    plan = _Plan([], {}, [])
+    computed = {}  # key -> the case computed for it
+    for case in pending:
+        key = keys[case]
+        if key is None:
+            plan.compute.append(case)
+        elif key in stored:
+            plan.from_store.append((case, stored[key]))
+        elif key in computed:
+            plan.copies[computed[key]].append(case)
+        else:
+            computed[key] = case
+            plan.compute.append(case)
+            plan.copies[case] = []
+    return plan
+
+
+def _copy(study: Study, source: CaseResult, point: int,
+          realization: int) -> CaseResult:
+    """The results of `source` for a similar case: the same W~ and search, the
+    case's own point, seed and wavelength, and no cost (solver_calls 0 marks a
+    copy in the store)."""
+    # Generating the profile is cheap next to solving, and gives lambda exactly
+    # as run_case would (for "gaussian" amplitudes it depends on the seed).
+    wavelength = study.make_profile(point, realization).length
+    return dataclasses.replace(
+        source, point=int(point), realization=int(realization),
+        seed=study.seed_of(realization), solver_calls=0, wall_time=0.0,
+        cpu_time=0.0, wavelength=float(wavelength),
+        work=np.array(source.work), cycles=np.array(source.cycles),
+        search_omega=np.array(source.search_omega),
+        search_work=np.array(source.search_work),
+    )
+
+
+def _write_copies(study, results, source: CaseResult, cases, failures) -> None:
+    for point, realization in cases:
+        try:
+            copy = _copy(study, source, point, realization)
+        except Exception as error:  # noqa: BLE001 - recorded, the study goes on
+            failures.append(CaseFailure(point, realization,
+                                        f"{type(error).__name__}: {error}"))
+            results.write_failure(point, realization)
+            continue
+        results.write(copy)
+
+
 def _run_pending(study, results, pending, total, workers, scheduler, client, serial,
-                 progress):
+                 progress, similarity=True):
     from tqdm import tqdm
 
+    plan = _plan(study, pending, results.status(), similarity)
+    failures = []
+    bar = tqdm(total=total, initial=total - len(pending), unit="case",
+               desc=study.name, disable=not progress, file=sys.stderr,
+               dynamic_ncols=True, smoothing=0.1)
+    if progress and not plan.compute:
+        bar.write(f"0 of {total} cases to run: {plan.copied} copied from similar "
+                  f"stored cases; results in {results.path}", file=sys.stderr)
+    try:
+        # Groups already in the store first: no solving, and done at once.
+        for case, source in plan.from_store:
+            _write_copies(study, results, CaseResult(**results.read(*source)),
+                          [case], failures)
+            bar.update()
+        if plan.compute:
+            _compute(study, results, plan, total, workers, scheduler, client, serial,
+                     progress, bar, failures)
+    finally:
+        bar.close()
+    if failures:
+        raise StudyFailures(failures)
+
+
+def _compute(study, results, plan, total, workers, scheduler, client, serial,
+             progress, bar, failures):
     own_client = None
     if scheduler is not None:
         from dask.distributed import Client
 
         own_client = client = Client(scheduler)
     if client is not None:
-        stream = _dask(study, pending, client)
+        stream = _dask(study, plan.compute, client)
         where = f"Dask cluster {client.scheduler.address}"
     elif serial:
-        stream = _serial(study, pending)
+        stream = _serial(study, plan.compute)
         where = "this process"
     else:
-        count = min(workers or default_workers(), len(pending))
-        stream = _pool(study, pending, count)
+        count = min(workers or default_workers(), len(plan.compute))
+        stream = _pool(study, plan.compute, count)
         where = f"{count} local worker process(es)"
-    failures = []
-    bar = tqdm(total=total, initial=total - len(pending), unit="case",
-               desc=study.name, disable=not progress, file=sys.stderr,
-               dynamic_ncols=True, smoothing=0.1)
     if progress:
-        bar.write(f"{len(pending)} of {total} cases to run on {where}; results in "
-                  f"{results.path}", file=sys.stderr)
+        copied = (f"; {plan.copied} copied from similar cases (the same "
+                  "dimensionless problem)" if plan.copied else "")
+        bar.write(f"{len(plan.compute)} of {total} cases to run on {where}{copied}; "
+                  f"results in {results.path}", file=sys.stderr)
     try:
         for outcome in stream:
+            members = plan.copies.get((outcome.point, outcome.realization), [])
             if isinstance(outcome, CaseFailure):
+                # Its copies are marked failed too, so that a rerun retries them.
                 failures.append(outcome)
                 results.write_failure(outcome.point, outcome.realization)
+                for point, realization in members:
+                    failures.append(CaseFailure(
+                        point, realization, "not computed: the similar case it "
+                        f"copies (point {outcome.point}, realization "
+                        f"{outcome.realization}) failed"))
+                    results.write_failure(point, realization)
                 bar.set_postfix(failed=len(failures))
             else:
                 results.write(outcome)
-            bar.update()
+                _write_copies(study, results, outcome, members, failures)
+            bar.update(1 + len(members))
     finally:
         stream.close()
-        bar.close()
         if own_client is not None:
             own_client.close()
-    if failures:
-        raise StudyFailures(failures)

@@ -308,6 +308,25 @@ class ResultStore:
             group[name][p, r] = value
         group["status"][p, r] = STATUS_DONE
 
+    def read(self, point: int, realization: int) -> dict:
+        """A stored case back, as the fields of a CaseResult (``CaseResult(**)``);
+        the search trace without its unused (NaN) tail."""
+        group, p, r = self.group, int(point), int(realization)
+        search_omega = np.asarray(group["search_omega"][p, r, :], float)
+        search_work = np.asarray(group["search_work"][p, r, :], float)
+        used = int(np.isfinite(search_omega).sum())  # write() fills from the start
+        case = dict(
+            point=p, realization=r, seed=self.study.seed_of(r),
+            work=np.asarray(group["work"][p, r, :], float),
+            cycles=np.asarray(group["cycles"][p, r, :]),
+            search_omega=search_omega[:used], search_work=search_work[:used],
+        )
+        flags = {"peak_at_edge": "at_edge", "search_converged": "converged"}
+        for name in _CASE_FIELDS:
+            value = group[name][p, r].item()  # a Python int or float
+            case[flags.get(name, name)] = bool(value) if name in flags else value
+        return case
+
     def write_failure(self, point: int, realization: int) -> None:
         self.group["status"][point, realization] = STATUS_FAILED
 

@@ -33,7 +33,7 @@ import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, Hashable, List, Optional, Tuple
 
 import numpy as np
 
@@ -522,6 +522,27 @@ class Study:
             points_per_min_wavelength=spec.points_per_min_wavelength,
             seed=self.seed_of(realization), amplitudes=spec.amplitudes,
         )
+
+    def similarity_key(self, point: int, realization: int) -> Optional[Hashable]:
+        """Equal keys: the same dimensionless problem, hence the same W~ results;
+        None: no exact similarity known (the case is never shared).
+
+        h_rms scales the heights and m2 (at fixed h_rms and H) the period: exact
+        similarities of the problem in s~ = s/h_rms and Omega = omega tau
+        (DESIGN.md section 8), all else being common to the study's cases. So a
+        generated profile's h/h_rms against x/lambda is set by its seed, H and
+        the generator's settings; a measured one is the file's, scaled, at every
+        point.
+        """
+        spec = self.profile
+        if spec.file is not None:
+            # One file and one realization: every point is the same shape.
+            return ("measured", spec.file, spec.unit, spec.length, spec.detrend,
+                    int(realization))
+        target = self.points()[int(point)]
+        return ("self-affine", float(target.hurst), spec.rolloff, spec.scales,
+                spec.points_per_min_wavelength, spec.amplitudes,
+                self.seed_of(realization))
 
     def _measured_profile(self) -> Profile:
         spec = self.profile

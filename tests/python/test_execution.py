@@ -1,5 +1,8 @@
 """Running studies: pool, Dask LocalCluster and in-process give the same numbers;
-resuming recomputes nothing finished, also after a kill -9."""
+resuming recomputes nothing finished, also after a kill -9.
+
+These tests compute every case (similarity=False): what similar cases share
+is tested in test_similarity.py."""
 
 from __future__ import annotations
 
@@ -44,7 +47,7 @@ def study() -> Study:
 def reference(study, tmp_path_factory):
     """The tiny study run in this process, case after case."""
     return run_study(study, tmp_path_factory.mktemp("serial") / "r.zarr", serial=True,
-                     progress=False)
+                     progress=False, similarity=False)
 
 
 def assert_same_results(a, b):
@@ -73,7 +76,8 @@ def test_reference_run(reference, study):
 
 
 def test_pool_matches_serial(study, reference, tmp_path):
-    ds = run_study(study, tmp_path / "pool.zarr", workers=2, progress=False)
+    ds = run_study(study, tmp_path / "pool.zarr", workers=2, progress=False,
+                   similarity=False)
     assert_same_results(ds, reference)
 
 
@@ -82,11 +86,13 @@ def test_dask_local_cluster_matches_serial(study, reference, tmp_path):
 
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
-        ds = run_study(study, tmp_path / "dask.zarr", client=client, progress=False)
+        ds = run_study(study, tmp_path / "dask.zarr", client=client, progress=False,
+                       similarity=False)
         assert_same_results(ds, reference)
         # By address too, as `--scheduler tcp://...` does.
         again = run_study(study, tmp_path / "address.zarr",
-                          scheduler=cluster.scheduler_address, progress=False)
+                          scheduler=cluster.scheduler_address, progress=False,
+                          similarity=False)
         assert_same_results(again, reference)
 
 
@@ -110,19 +116,20 @@ def test_resume_recomputes_nothing_finished(study, reference, tmp_path, monkeypa
     path = tmp_path / "r.zarr"
     calls = counting(monkeypatch, fail_after=4)
     with pytest.raises(KeyboardInterrupt):
-        run_study(study, path, serial=True, progress=False)
+        run_study(study, path, serial=True, progress=False, similarity=False)
     first = list(calls)
     assert len(first) == 4
     done = open_results(path)["status"].values == 1
     assert done.sum() == 4
 
     calls = counting(monkeypatch)
-    ds = run_study(study, path, serial=True, progress=False)
+    ds = run_study(study, path, serial=True, progress=False, similarity=False)
     assert sorted(calls) == sorted(set(study.cases()) - set(first))
     assert_same_results(ds, reference)
 
     calls = counting(monkeypatch)
-    run_study(study, path, serial=True, progress=False)  # all done: nothing to run
+    # All done: nothing to run.
+    run_study(study, path, serial=True, progress=False, similarity=False)
     assert calls == []
 
 
@@ -130,11 +137,11 @@ def test_failed_cases_are_recorded_and_retried(study, tmp_path, monkeypatch):
     path = tmp_path / "r.zarr"
     counting(monkeypatch, fail_case=(1, 0))
     with pytest.raises(StudyFailures, match=r"point 1, realization 0: RuntimeError"):
-        run_study(study, path, serial=True, progress=False)
+        run_study(study, path, serial=True, progress=False, similarity=False)
     status = open_results(path)["status"].values
     assert status[1, 0] == -1 and (status == 1).sum() == status.size - 1
     calls = counting(monkeypatch)
-    run_study(study, path, serial=True, progress=False)
+    run_study(study, path, serial=True, progress=False, similarity=False)
     assert calls == [(1, 0)]
 
 
@@ -170,7 +177,7 @@ def test_kill_minus_9_loses_only_cases_in_flight(study, reference, tmp_path,
     keeps every case it had stored; the rerun computes only the others."""
     path = tmp_path / "killed.zarr"
     command = [sys.executable, "-m", "viscorough", "run", str(TINY), "-o", str(path),
-               "--workers", "1", "--no-progress"]
+               "--workers", "1", "--no-progress", "--no-similarity"]
     log = tmp_path / "run.log"
     with open(log, "wb") as output:
         process = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT,
@@ -204,7 +211,7 @@ def test_kill_minus_9_loses_only_cases_in_flight(study, reference, tmp_path,
                                       reference[name].values[done])
 
     calls = counting(monkeypatch)
-    ds = run_study(study, path, serial=True, progress=False)
+    ds = run_study(study, path, serial=True, progress=False, similarity=False)
     assert len(calls) == int((~done).sum())
     assert set(calls) == {tuple(case) for case in np.argwhere(~done)}
     assert_same_results(ds, reference)
