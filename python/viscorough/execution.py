@@ -5,6 +5,9 @@ profile from the seed rule, then, for every Omega needed, ``vr.simulate`` to
 the periodic steady state (cycles=None) and W~ = W/(E0 h_rms^2) of the last
 cycle; W~ is kept on the study's Omega list, and W~_max with its Omega comes
 from the bracketing search (:mod:`viscorough.search`), which reuses those values.
+Each Omega after the first starts from the steady state of the nearest Omega
+already done (``simulate(start=state)``): the same limit within steady_tol, in
+fewer cycles, and its first cycle warm-started from that steady cycle.
 
 Where cases run (:func:`run_study`): a local process pool, one worker per core
 (default); a Dask distributed cluster (a ``dask.distributed.Client`` passed
@@ -101,13 +104,22 @@ def run_case(study: Study, point: int, realization: int) -> CaseResult:
     h_rms = profile.h_rms
     options = study.solver.simulate_options()
     cycles_used = {}
+    steady_states = {}  # Omega -> the State at the end of its steady cycle
 
     def work_at(omega: float) -> float:
         law = SinusoidalSeparation.from_dimensionless(
             study.law.s0, study.law.ds, omega, h_rms, tau
         )
-        result = simulate(profile, material, law, cycles=None, **options)
+        run_options = dict(options)
+        if steady_states and options.get("history", "recursive") == "recursive":
+            # Continuation in Omega: start from the steady state of the nearest
+            # frequency done (the same limit, within steady_tol, in fewer cycles).
+            nearest = min(steady_states, key=lambda done: abs(np.log(done / omega)))
+            run_options["start"] = steady_states[nearest]
+        result = simulate(profile, material, law, cycles=None, **run_options)
         cycles_used[omega] = result.cycles
+        if result.final_state is not None:
+            steady_states[omega] = result.final_state
         return float(result.dissipated_work()[-1] / (material.E0 * h_rms**2))
 
     work = np.array([work_at(omega) for omega in study.omega])

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 import viscorough.execution as execution
 import zarr
+import viscorough as vr
 from viscorough.execution import StudyFailures, run_study
 from viscorough.store import StoreMismatchError, open_results
 from viscorough.study import Study
@@ -215,3 +216,23 @@ def test_kill_minus_9_loses_only_cases_in_flight(study, reference, tmp_path,
     assert len(calls) == int((~done).sum())
     assert set(calls) == {tuple(case) for case in np.argwhere(~done)}
     assert_same_results(ds, reference)
+
+
+def test_continuation_in_omega_reaches_the_same_steady_states(study, reference):
+    # Truth: each Omega simulated on its own from the study's start. run_case
+    # starts each Omega after the first from the nearest one's steady state:
+    # the same limit, both within steady_tol of it.
+    point, realization = 0, 0
+    profile = study.make_profile(point, realization)
+    material = study.material.build()
+    options = study.solver.simulate_options()
+    alone, cycles_alone = [], []
+    for omega in study.omega:
+        law = vr.SinusoidalSeparation.from_dimensionless(
+            study.law.s0, study.law.ds, omega, profile.h_rms, study.material.tau)
+        result = vr.simulate(profile, material, law, cycles=None, **options)
+        alone.append(result.dissipated_work()[-1] / (material.E0 * profile.h_rms**2))
+        cycles_alone.append(result.cycles)
+    case = reference.sel(point=point, realization=realization)
+    # Measured: 0 (the first Omega), 3.5e-5 and 1.5e-4 relative at steady_tol 1e-3.
+    np.testing.assert_allclose(case["work"], alone, rtol=2 * study.solver.steady_tol)
