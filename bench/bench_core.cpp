@@ -29,6 +29,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "viscorough/contact_solver.hpp"
@@ -58,7 +59,10 @@ constexpr double kGapAmplitude = 0.035;  // Delta s~ = 0.1 s~0
 constexpr double kOmega = 6.8;           // Omega = omega tau
 constexpr int kStepsPerCycle = 64;
 constexpr double kTolerance = 1e-10;
-constexpr double kSteadyTolerance = 1e-4;  // relative change of W between cycles
+// The base case to steady state: 32 steps per cycle and steady_tol 1e-3 keep W~
+// within 0.3 % of its converged value (Delta t study in bench/README.md).
+constexpr int kSteadyStepsPerCycle = 32;
+constexpr double kSteadyTolerance = 1e-3;
 constexpr int kMaxCycles = 50;
 constexpr std::uint64_t kSeed = 1;
 
@@ -132,21 +136,31 @@ double prescribed_gap(double time) {
          (kMeanGap - kGapAmplitude * std::sin(kOmega * time / kRelaxationTime));
 }
 
-// The base case stepped cycle after cycle from the virgin body; keeps the work
-// W = closed integral of P d(-s) (trapezoid, DESIGN.md section 5) of the cycle.
+// ds/dt of paper Eq. 12 (m/s).
+double prescribed_gap_rate(double time) {
+  return -kHeightRms * kGapAmplitude * (kOmega / kRelaxationTime) *
+         std::cos(kOmega * time / kRelaxationTime);
+}
+
+// The base case stepped cycle after cycle from the virgin (or relaxed) body;
+// keeps the work W = -integral of P ds/dt dt of the cycle (trapezoid rule in
+// time with the exact rate, as Result.dissipated_work()).
 class CycleRunner {
  public:
+  /// previous_cycle_warm_start: simulate()'s default on a periodic grid.
   CycleRunner(std::size_t points, int steps_per_cycle,
-              viscorough::StepperOptions options)
+              viscorough::StepperOptions options, bool previous_cycle_warm_start = true,
+              viscorough::Start start = viscorough::Start::virgin)
       : stepper_(profile_for(points).heights, profile_for(points).length,
-                 base_material(), std::move(options)),
+                 base_material(),
+                 with_period(std::move(options),
+                             previous_cycle_warm_start ? steps_per_cycle : 0)),
         steps_per_cycle_(steps_per_cycle),
         time_step_(cycle_period() / steps_per_cycle) {
-    stepper_.reset(viscorough::Start::virgin, Control::mean_gap, prescribed_gap(0.0));
+    stepper_.reset(start, Control::mean_gap, prescribed_gap(0.0));
     const viscorough::StepRecord first =
         stepper_.step(0.0, Control::mean_gap, prescribed_gap(0.0));
-    previous_load_ = first.load;
-    previous_gap_ = first.mean_gap;
+    previous_power_ = -first.load * prescribed_gap_rate(0.0);
   }
 
   viscorough::StepRecord advance() {
@@ -154,9 +168,9 @@ class CycleRunner {
     const double time = time_step_ * static_cast<double>(step_index_);
     const viscorough::StepRecord record =
         stepper_.step(time, Control::mean_gap, prescribed_gap(time));
-    work_ -= 0.5 * (record.load + previous_load_) * (record.mean_gap - previous_gap_);
-    previous_load_ = record.load;
-    previous_gap_ = record.mean_gap;
+    const double power = -record.load * prescribed_gap_rate(time);
+    work_ += 0.5 * (power + previous_power_) * time_step_;
+    previous_power_ = power;
     iterations_ += record.iterations;
     return record;
   }
@@ -177,13 +191,33 @@ class CycleRunner {
   int steps_per_cycle() const { return steps_per_cycle_; }
 
  private:
+  static viscorough::StepperOptions with_period(viscorough::StepperOptions options,
+                                                std::size_t period) {
+    options.warm_start_period = period;
+    return options;
+  }
+
   viscorough::Stepper stepper_;
   int steps_per_cycle_;
   double time_step_;
   std::size_t step_index_ = 0;
-  double previous_load_ = 0.0, previous_gap_ = 0.0, work_ = 0.0;
+  double previous_power_ = 0.0, work_ = 0.0;
   long iterations_ = 0;
 };
+
+// simulate()'s stopping rule (python/viscorough/simulate.py, _steady): the last
+// change of W below tol, and so the geometric tail change r / (1 - r).
+bool steady(const std::vector<double>& works, double tolerance) {
+  const std::size_t k = works.size();
+  if (k < 2) return false;
+  const double change = std::abs(works[k - 1] - works[k - 2]);
+  if (change == 0.0) return true;
+  if (change > tolerance * std::abs(works[k - 1])) return false;
+  if (k < 3 || works[k - 2] == works[k - 3]) return true;
+  const double ratio = change / std::abs(works[k - 2] - works[k - 3]);
+  if (ratio >= 1.0) return false;
+  return change * ratio / (1.0 - ratio) <= tolerance * std::abs(works[k - 1]);
+}
 
 viscorough::StepperOptions default_options() {
   viscorough::StepperOptions options;  // the library's defaults (cg, recursive, linear)
@@ -228,13 +262,21 @@ void cold_solve(benchmark::State& state, std::size_t points, const char* solver_
 }
 
 // One benchmark iteration = one step; each repetition times the next cycle of
-// a run that has already gone through `warm_cycles` cycles.
-void warm_step(benchmark::State& state, std::size_t points, int warm_cycles) {
-  static std::map<std::size_t, std::unique_ptr<CycleRunner>> runners;
-  auto& runner = runners[points];
+// a run from the virgin body. previous_cycle (the default warm start): warmed
+// up until W has settled to 1e-8 (a steady cycle, as the paper's results);
+// extrapolated: after `warm_cycles` cycles (its cost does not depend on it).
+void warm_step(benchmark::State& state, std::size_t points, int warm_cycles,
+               bool previous_cycle) {
+  static std::map<std::pair<std::size_t, bool>, std::unique_ptr<CycleRunner>> runners;
+  auto& runner = runners[{points, previous_cycle}];
   if (!runner) {
-    runner = std::make_unique<CycleRunner>(points, kStepsPerCycle, default_options());
-    for (int c = 0; c < warm_cycles; ++c) runner->run_cycle();
+    runner = std::make_unique<CycleRunner>(points, kStepsPerCycle, default_options(),
+                                           previous_cycle);
+    std::vector<double> works;
+    for (int c = 0; c < (previous_cycle ? kMaxCycles : warm_cycles); ++c) {
+      works.push_back(runner->run_cycle());
+      if (previous_cycle && steady(works, 1e-8)) break;
+    }
   }
   runner->begin_cycle();
   for (auto _ : state) {
@@ -274,28 +316,26 @@ void history_update(benchmark::State& state, std::size_t points, const char* kin
   }
 }
 
-// From the virgin body, cycle after cycle until W changes by < 1e-4 (relative).
+// From the relaxed body, cycle after cycle until simulate()'s steady rule holds
+// at kSteadyTolerance: what vr.simulate(..., start="relaxed", cycles=None) does.
 void base_case_to_steady_state(benchmark::State& state, std::size_t points,
                                int steps_per_cycle) {
   double cycles = 0.0, iterations = 0.0, steps = 0.0, work = 0.0;
   for (auto _ : state) {
-    CycleRunner runner(points, steps_per_cycle, default_options());
-    double previous = runner.run_cycle();
-    int cycle = 1;
-    double iteration_count = static_cast<double>(runner.cycle_iterations());
-    for (; cycle < kMaxCycles;) {
-      const double current = runner.run_cycle();
-      ++cycle;
+    CycleRunner runner(points, steps_per_cycle, default_options(), true,
+                       viscorough::Start::relaxed);
+    std::vector<double> works;
+    double iteration_count = 0.0;
+    while (static_cast<int>(works.size()) < kMaxCycles) {
+      works.push_back(runner.run_cycle());
       iteration_count += static_cast<double>(runner.cycle_iterations());
-      const bool steady =
-          std::abs(current - previous) <= kSteadyTolerance * std::abs(current);
-      previous = current;
-      if (steady) break;
+      if (steady(works, kSteadyTolerance)) break;
     }
+    const double cycle = static_cast<double>(works.size());
     cycles += cycle;
     iterations += iteration_count;
-    steps += static_cast<double>(cycle) * steps_per_cycle;
-    work = previous;
+    steps += cycle * steps_per_cycle;
+    work = works.back();
   }
   state.counters["cycles"] =
       benchmark::Counter(cycles, benchmark::Counter::kAvgIterations);
@@ -399,6 +439,8 @@ void print_summary(const SummaryReporter& reporter,
     }
     row("cold elastic solve, CG, tol 1e-10", points, "cold_solve_cg" + n, "iters");
     row("warm viscoelastic step (steady cycle)", points, "warm_step" + n, "iters/step");
+    row("  with the extrapolated warm start", points, "warm_step_extrapolated" + n,
+        "iters/step");
     row("history update, recursive, steps 10+", points,
         "history_recursive" + n + "/step:10", nullptr);
     row("history update, recursive, steps 1e4+", points,
@@ -409,7 +451,7 @@ void print_summary(const SummaryReporter& reporter,
     }
     row("cold elastic solve, active set (dense)", points, "cold_solve_active_set" + n,
         "iters");
-    row("base case to steady state (per run)", points, "base_case_steady" + n,
+    row("base case to steady state (relaxed, 32/cycle)", points, "base_case_steady" + n,
         "iters/step");
     if (const SummaryReporter::Entry* steady = reporter.find("base_case_steady" + n)) {
       std::printf("%-44s %8zu %12.0f   W~ = %.6g\n", "  cycles to steady state", points,
@@ -480,7 +522,11 @@ int main(int argc, char** argv) {
               benchmark::kMillisecond, points >= 65536 ? 1 : repetitions)
         ->Iterations(1);
     configure(benchmark::RegisterBenchmark(("warm_step" + n).c_str(), warm_step, points,
-                                           warm_cycles),
+                                           warm_cycles, true),
+              benchmark::kMillisecond, quick ? 2 : 3)
+        ->Iterations(kStepsPerCycle);
+    configure(benchmark::RegisterBenchmark(("warm_step_extrapolated" + n).c_str(),
+                                           warm_step, points, warm_cycles, false),
               benchmark::kMillisecond, quick ? 2 : 3)
         ->Iterations(kStepsPerCycle);
     for (int step : {10, 10000}) {
@@ -508,7 +554,7 @@ int main(int argc, char** argv) {
     if (points <= (quick ? 4096u : 16384u)) {
       configure(benchmark::RegisterBenchmark(("base_case_steady" + n).c_str(),
                                              base_case_to_steady_state, points,
-                                             kStepsPerCycle),
+                                             kSteadyStepsPerCycle),
                 benchmark::kMillisecond, 1)
           ->Iterations(1);
     }

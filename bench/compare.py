@@ -47,6 +47,7 @@ ROLLOFF, SCALES = 4, 128  # wavenumbers k = 4 .. 512 (times 2 pi / lambda)
 MEAN_GAP, GAP_AMPLITUDE, OMEGA = 0.35, 0.035, 6.8  # s~0, Delta s~, Omega
 STEPS_PER_CYCLE = 64
 TOLERANCE = 1e-10
+STEADY_CYCLES = 8  # from the virgin body, W has settled to ~1e-8 after these
 SEED = 1
 
 PERIOD = 2 * np.pi * TAU / OMEGA  # s
@@ -109,6 +110,13 @@ class Elapsed:
 
     def __truediv__(self, count: float) -> Elapsed:
         return Elapsed(self.cpu / count, self.wall / count)
+
+    @staticmethod
+    def mean(values: list) -> Elapsed:
+        return Elapsed(
+            float(np.mean([v.cpu for v in values])),
+            float(np.mean([v.wall for v in values])),
+        )
 
     @staticmethod
     def median(values: list) -> Elapsed:
@@ -256,8 +264,11 @@ def viscorough_elastic(core, heights, length, mean_gap, solver, tolerance=TOLERA
 
 
 def viscorough_stepper(
-    core, heights, length, scheme="linear", solver="cg", history="recursive"
+    core, heights, length, scheme="linear", solver="cg", history="recursive",
+    warm_start_period=STEPS_PER_CYCLE,
 ):
+    """warm_start_period: simulate()'s default on a periodic grid (the previous
+    cycle's increment as first guess); 0: the linear extrapolation in time."""
     return core.Stepper(
         heights,
         length,
@@ -266,6 +277,7 @@ def viscorough_stepper(
         solver=solver,
         history=history,
         solver_options=core.SolverOptions(tolerance=TOLERANCE, max_iterations=100000),
+        warm_start_period=warm_start_period,
     )
 
 
@@ -541,7 +553,23 @@ def viscoelastic_section(report, core, tm, points, warm_cycles, load_control, re
     timed = slice(warm_cycles * STEPS_PER_CYCLE + 1, None)  # the last cycle's steps
     warm = slice(0, warm_cycles * STEPS_PER_CYCLE + 1)
 
-    stepper = viscorough_stepper(core, heights, length)
+    def cycles_of(stepper, first_cycle, count):
+        """Per-step times and mean iterations of `count` cycles from first_cycle."""
+        step_times, iterations = [], []
+        for cycle in range(first_cycle, first_cycle + count):
+            later = TIME_STEP * np.arange(
+                cycle * STEPS_PER_CYCLE + 1, (cycle + 1) * STEPS_PER_CYCLE + 1
+            )
+            with Stopwatch() as watch:
+                record = stepper.run(
+                    list(later), core.Control.mean_gap, list(prescribed_gap(later)), []
+                )
+            step_times.append(watch.elapsed / STEPS_PER_CYCLE)
+            iterations.append(np.mean(record["iterations"]))
+        return step_times, iterations
+
+    # Without the previous-cycle warm start: the cycle Tamaas is timed on.
+    stepper = viscorough_stepper(core, heights, length, warm_start_period=0)
     stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
     first = stepper.run(list(times[warm]), core.Control.mean_gap, list(gaps[warm]), [])
     with Stopwatch() as watch:
@@ -551,24 +579,44 @@ def viscoelastic_section(report, core, tm, points, warm_cycles, load_control, re
     step_times = [watch.elapsed / STEPS_PER_CYCLE]
     loads = np.concatenate([first["load"], last["load"]])
     iterations = [np.mean(last["iterations"])]
-    for cycle in range(cycles, cycles + repeats - 1):  # more cycles, for the median
-        later = TIME_STEP * np.arange(
-            cycle * STEPS_PER_CYCLE + 1, (cycle + 1) * STEPS_PER_CYCLE + 1
-        )
-        with Stopwatch() as watch:
-            record = stepper.run(
-                list(later), core.Control.mean_gap, list(prescribed_gap(later)), []
-            )
-        step_times.append(watch.elapsed / STEPS_PER_CYCLE)
-        iterations.append(np.mean(record["iterations"]))
+    more_times, more_iterations = cycles_of(stepper, cycles, repeats - 1)
+    report.add(
+        "viscoelastic",
+        Timing(
+            "viscorough, extrapolated warm start (gap control)",
+            points,
+            Elapsed.median(step_times + more_times),
+            float(np.median(iterations + more_iterations)),
+            note=f"median of {repeats} cycles from cycle {cycles}",
+        ),
+    )
+
+    # The default: from the virgin body, the first STEADY_CYCLES cycles (the
+    # transient, averaged per step) and then steady cycles (W settled to ~1e-8).
+    stepper = viscorough_stepper(core, heights, length)
+    stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
+    stepper.run([0.0], core.Control.mean_gap, [float(gaps[0])], [])
+    transient_times, transient_iterations = cycles_of(stepper, 0, STEADY_CYCLES)
+    report.add(
+        "viscoelastic",
+        Timing(
+            f"viscorough default, cycles 1-{STEADY_CYCLES} from virgin",
+            points,
+            Elapsed.mean(transient_times),
+            float(np.mean(transient_iterations)),
+            note="mean per step",
+        ),
+    )
+    steady_times, steady_iterations = cycles_of(stepper, STEADY_CYCLES, repeats)
     report.add(
         "viscoelastic",
         Timing(
             "viscorough default, gap control (paper law)",
             points,
-            Elapsed.median(step_times),
-            float(np.median(iterations)),
-            note=f"median of {repeats} cycles",
+            Elapsed.median(steady_times),
+            float(np.median(steady_iterations)),
+            note=f"steady cycle: median of cycles {STEADY_CYCLES + 1}-"
+                 f"{STEADY_CYCLES + repeats}",
         ),
     )
 
@@ -676,7 +724,10 @@ def cycle_section(report, core, points):
     gaps = prescribed_gap(times)
 
     def cycle(scheme, solver, history):
-        stepper = viscorough_stepper(core, heights, length, scheme, solver, history)
+        # The paper's algorithm warm-starts from the last step only.
+        period = STEPS_PER_CYCLE if solver == "cg" else 0
+        stepper = viscorough_stepper(core, heights, length, scheme, solver, history,
+                                     warm_start_period=period)
         stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
         return stepper.run(list(times), core.Control.mean_gap, list(gaps), [])
 
@@ -719,6 +770,7 @@ def cycle_section(report, core, points):
             "iters: active-set iterations",
         ),
     )
+    steady_cycle_section(report, core, points, heights, length)
     work_default, work_paper = work(default["load"]), work(paper["load"])
     report.sections.setdefault("checks", []).append(
         (
@@ -727,6 +779,44 @@ def cycle_section(report, core, points):
             abs(work_paper / work_default - 1),
         )
     )
+
+
+def steady_cycle_section(report, core, points, heights, length):
+    """Cycle STEADY_CYCLES + 1 from the virgin body: a cycle of the periodic
+    steady state, where the paper takes its results."""
+    print(
+        f"\nCycle {STEADY_CYCLES + 1} from the virgin body (the steady state); "
+        "rel.diff: max |P - P_default| / max P_default",
+        flush=True,
+    )
+    times = TIME_STEP * np.arange((STEADY_CYCLES + 1) * STEPS_PER_CYCLE + 1)
+    gaps = prescribed_gap(times)
+    warm = slice(0, STEADY_CYCLES * STEPS_PER_CYCLE + 1)
+    timed = slice(STEADY_CYCLES * STEPS_PER_CYCLE + 1, None)
+    records = {}
+    for label, scheme, solver, history, period in (
+        ("viscorough default, steady cycle", "linear", "cg", "recursive",
+         STEPS_PER_CYCLE),
+        ("viscorough paper mode, steady cycle", "paper", "active-set", "full-sum", 0),
+    ):
+        stepper = viscorough_stepper(core, heights, length, scheme, solver, history,
+                                     warm_start_period=period)
+        stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
+        stepper.run(list(times[warm]), core.Control.mean_gap, list(gaps[warm]), [])
+        with Stopwatch() as watch:
+            record = stepper.run(
+                list(times[timed]), core.Control.mean_gap, list(gaps[timed]), []
+            )
+        records[label] = record
+        reference = records["viscorough default, steady cycle"]["load"]
+        deviation = np.max(np.abs(record["load"] - reference)) / np.max(reference)
+        report.add(
+            "cycle",
+            Timing(label, points, watch.elapsed, float(np.mean(record["iterations"])),
+                   deviation if period == 0 else None,
+                   "paper scheme vs linear: time discretisation" if period == 0
+                   else ""),
+        )
 
 
 def summary(report):
@@ -766,10 +856,26 @@ def summary(report):
     )
     for points in sizes:
         line(
-            "1. viscoelastic step vs Tamaas (paper law)",
+            "1. viscoelastic step vs Tamaas (paper law, steady cycle)",
             100,
             "viscoelastic",
             "viscorough default, gap",
+            "Tamaas",
+            points,
+        )
+        line(
+            f"   the same, mean over cycles 1-{STEADY_CYCLES} from virgin",
+            100,
+            "viscoelastic",
+            "viscorough default, cycles",
+            "Tamaas",
+            points,
+        )
+        line(
+            "   the same, extrapolated warm start",
+            100,
+            "viscoelastic",
+            "viscorough, extrapolated",
             "Tamaas",
             points,
         )
@@ -806,11 +912,19 @@ def summary(report):
             points,
         )
         line(
-            "3. one cycle vs the paper's algorithm",
+            "3. one cycle vs the paper's algorithm (first cycle)",
             100,
             "cycle",
-            "viscorough default",
-            "viscorough paper mode",
+            "viscorough default (cg",
+            "viscorough paper mode (active",
+            points,
+        )
+        line(
+            f"3. one cycle vs the paper's algorithm (cycle {STEADY_CYCLES + 1}, steady)",
+            100,
+            "cycle",
+            "viscorough default, steady",
+            "viscorough paper mode, steady",
             points,
         )
     for problem in report.problems:
