@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import viscorough as vr
+import viscorough.execution as _execution
 
 
 def rough_heights(
@@ -73,3 +74,27 @@ def paper_material(**overrides) -> vr.Material:
 @pytest.fixture
 def material() -> vr.Material:
     return paper_material()
+
+
+# The real run_case, before any test wraps it.
+_REAL_RUN_CASE = _execution.run_case
+
+
+def counting(monkeypatch, fail_after=None, fail_case=None):
+    """Wrap execution.run_case (used by the in-process runner) with a counter:
+    returns the list of (point, realization) computed; fail_after: stop the run
+    (KeyboardInterrupt) after that many cases; fail_case: that case raises."""
+    real = _REAL_RUN_CASE
+    calls = []
+
+    def wrapper(study, point, realization):
+        if fail_after is not None and len(calls) == fail_after:
+            raise KeyboardInterrupt  # the run is stopped here
+        calls.append((point, realization))
+        if (point, realization) == fail_case:
+            raise RuntimeError("made to fail")
+        return real(study, point, realization)
+
+    monkeypatch.setattr(_execution, "run_case", wrapper)
+    return calls
+

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import viscorough.execution as execution
+from conftest import counting
 import zarr
 import viscorough as vr
 from viscorough.execution import StudyFailures, run_study
@@ -26,7 +27,6 @@ TINY = Path(__file__).parent / "data" / "tiny_study.toml"
 RESULTS = ("work", "cycles", "work_max", "omega_max", "peak_at_edge",
            "search_converged", "search_omega", "search_work", "solver_calls",
            "wavelength", "status")
-RUN_CASE = execution.run_case  # the real one, before any test wraps it
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -95,22 +95,6 @@ def test_dask_local_cluster_matches_serial(study, reference, tmp_path):
                           scheduler=cluster.scheduler_address, progress=False,
                           similarity=False)
         assert_same_results(again, reference)
-
-
-def counting(monkeypatch, fail_after=None, fail_case=None):
-    """Wrap execution.run_case (used by the in-process runner) with a counter."""
-    calls = []
-
-    def wrapper(study, point, realization):
-        if fail_after is not None and len(calls) == fail_after:
-            raise KeyboardInterrupt  # the run is stopped here
-        calls.append((point, realization))
-        if (point, realization) == fail_case:
-            raise RuntimeError("made to fail")
-        return RUN_CASE(study, point, realization)
-
-    monkeypatch.setattr(execution, "run_case", wrapper)
-    return calls
 
 
 def test_resume_recomputes_nothing_finished(study, reference, tmp_path, monkeypatch):

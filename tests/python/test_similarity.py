@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import viscorough.execution as execution
+from conftest import counting
 import xarray as xr
 from viscorough.cli import _execution, build_parser, main
 from viscorough.execution import CaseResult, StudyFailures, run_study
@@ -61,22 +62,6 @@ def shared(study, tmp_path_factory):
     """The study run with similarity (the default), in this process."""
     return run_study(study, tmp_path_factory.mktemp("shared") / "r.zarr",
                      serial=True, progress=False)
-
-
-def counting(monkeypatch, fail_after=None, fail_case=None):
-    """Wrap execution.run_case (used by the in-process runner) with a counter."""
-    calls = []
-
-    def wrapper(study, point, realization):
-        if fail_after is not None and len(calls) == fail_after:
-            raise KeyboardInterrupt  # the run is stopped here
-        calls.append((point, realization))
-        if (point, realization) == fail_case:
-            raise RuntimeError("made to fail")
-        return RUN_CASE(study, point, realization)
-
-    monkeypatch.setattr(execution, "run_case", wrapper)
-    return calls
 
 
 def keys_of(study) -> dict:
