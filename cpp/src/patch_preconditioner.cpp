@@ -51,6 +51,23 @@ PatchPreconditioner::PatchPreconditioner(const Kernel& kernel,
   for (Eigen::Index k = 1; k <= span; ++k) {
     double_prefix_[k] = double_prefix_[k - 1] + single[k - 1];
   }
+  // On the uniform periodic grid the matrix of a patch of length L is the
+  // leading L x L block of one Toeplitz matrix, and the Cholesky factor of a
+  // leading block is the leading block of the factor: one factor of order
+  // max_local_size serves every patch, and a face change costs no
+  // factorisation at all.
+  Eigen::Index order = std::min(std::max<Eigen::Index>(max_local_size_, 0), n);
+  while (order > 0) {
+    IndexList indices(static_cast<std::size_t>(order));
+    for (Eigen::Index k = 0; k < order; ++k) indices[k] = k;
+    const Eigen::LLT<Eigen::MatrixXd> factor(kernel.dense(indices));
+    if (factor.info() == Eigen::Success) {
+      toeplitz_lower_ = factor.matrixL();
+      break;
+    }
+    order /= 2;  // not positive definite at this order (round-off): a smaller block
+  }
+  factor_order_ = order;
   inverse_coefficients_ = kernel.inverse_coefficients();
   fft_multiplier_ = inverse_coefficients_;
   scratch_in_ = Vector::Zero(n);
@@ -74,41 +91,9 @@ bool PatchPreconditioner::update(const std::vector<char>& free, double complianc
   std::vector<Patch> old_patches;
   old_patches.swap(patches_);
   patches_.swap(patches);
-  const std::vector<bool> old_exact = local_exact_;
-  const Eigen::Index n = static_cast<Eigen::Index>(kernel_.size());
-
-  // Reuse the factors of patches that did not change (most of them, from one
-  // face or time step to the next); the compliance scales every factor.
   const bool same_compliance = compliance == compliance_;
-  std::map<std::pair<Eigen::Index, Eigen::Index>, std::size_t> previous;
-  if (same_compliance) {
-    for (std::size_t a = 0; a < old_patches.size(); ++a) {
-      if (old_exact[a]) previous[{old_patches[a].start, old_patches[a].length}] = a;
-    }
-  }
-  std::vector<Eigen::LLT<Eigen::MatrixXd>> old_local;
-  old_local.swap(local_);
-  local_.resize(patches_.size());
-  local_exact_.assign(patches_.size(), false);
   any_long_ = false;
-  for (std::size_t a = 0; a < patches_.size(); ++a) {
-    const Patch& patch = patches_[a];
-    if (patch.length > max_local_size_) {
-      any_long_ = true;
-      continue;
-    }
-    const auto found = previous.find({patch.start, patch.length});
-    if (found != previous.end()) {
-      local_[a] = std::move(old_local[found->second]);
-      local_exact_[a] = true;
-      continue;
-    }
-    IndexList indices(static_cast<std::size_t>(patch.length));
-    for (Eigen::Index k = 0; k < patch.length; ++k) indices[k] = (patch.start + k) % n;
-    local_[a].compute(compliance * kernel_.dense(indices));
-    local_exact_[a] = local_[a].info() == Eigen::Success;
-    any_long_ = any_long_ || !local_exact_[a];
-  }
+  for (const Patch& patch : patches_) any_long_ = any_long_ || patch.length > factor_order_;
   compliance_ = compliance;
   for (std::size_t k = 0; k < fft_multiplier_.size(); ++k) {
     fft_multiplier_[k] = inverse_coefficients_[k] / compliance;
@@ -159,49 +144,67 @@ bool PatchPreconditioner::update(const std::vector<char>& free, double complianc
   return true;
 }
 
+namespace {
+
+// Calls visit(first, offset, count) for the one or two contiguous runs of a
+// patch (two where it wraps past N; offset is the run's place in the patch),
+// so that no index needs a modulo.
+template <typename Visit>
+void for_each_run(const Patch& patch, Eigen::Index n, Visit visit) {
+  const Eigen::Index head = std::min(patch.length, n - patch.start);
+  visit(patch.start, Eigen::Index(0), head);
+  if (head < patch.length) visit(Eigen::Index(0), head, patch.length - head);
+}
+
+}  // namespace
+
 void PatchPreconditioner::apply(const Vector& in, Vector& out) {
   const Eigen::Index n = in.size();
   out.setZero(n);
   if (any_long_) {
     scratch_in_.setZero();
-    for (std::size_t a = 0; a < patches_.size(); ++a) {
-      if (local_exact_[a]) continue;
-      const Patch& patch = patches_[a];
-      for (Eigen::Index k = 0; k < patch.length; ++k) {
-        const Eigen::Index i = (patch.start + k) % n;
-        scratch_in_[i] = in[i];
-      }
+    for (const Patch& patch : patches_) {
+      if (patch.length <= factor_order_) continue;
+      for_each_run(patch, n, [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
+        scratch_in_.segment(first, count) = in.segment(first, count);
+      });
     }
     kernel_.apply_multiplier(fft_multiplier_, scratch_in_.data(), scratch_out_.data());
-    for (std::size_t a = 0; a < patches_.size(); ++a) {
-      if (local_exact_[a]) continue;
-      const Patch& patch = patches_[a];
-      for (Eigen::Index k = 0; k < patch.length; ++k) {
-        const Eigen::Index i = (patch.start + k) % n;
-        out[i] = scratch_out_[i];
-      }
+    for (const Patch& patch : patches_) {
+      if (patch.length <= factor_order_) continue;
+      for_each_run(patch, n, [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
+        out.segment(first, count) = scratch_out_.segment(first, count);
+      });
     }
   }
-  for (std::size_t a = 0; a < patches_.size(); ++a) {
-    if (!local_exact_[a]) continue;
-    const Patch& patch = patches_[a];
+  const double inverse_compliance = 1.0 / compliance_;
+  for (const Patch& patch : patches_) {
+    if (patch.length > factor_order_) continue;
     auto local = local_scratch_.head(patch.length);
-    for (Eigen::Index k = 0; k < patch.length; ++k) local[k] = in[(patch.start + k) % n];
-    local_[a].solveInPlace(local);
-    for (Eigen::Index k = 0; k < patch.length; ++k) out[(patch.start + k) % n] += local[k];
+    for_each_run(patch, n, [&](Eigen::Index first, Eigen::Index offset, Eigen::Index count) {
+      local.segment(offset, count) = in.segment(first, count);
+    });
+    const auto factor = toeplitz_lower_.topLeftCorner(patch.length, patch.length);
+    factor.triangularView<Eigen::Lower>().solveInPlace(local);
+    factor.transpose().triangularView<Eigen::Upper>().solveInPlace(local);
+    for_each_run(patch, n, [&](Eigen::Index first, Eigen::Index offset, Eigen::Index count) {
+      out.segment(first, count) += inverse_compliance * local.segment(offset, count);
+    });
   }
   if (!coarse_ok_) return;
   for (std::size_t a = 0; a < patches_.size(); ++a) {
-    const Patch& patch = patches_[a];
     double sum = 0.0;
-    for (Eigen::Index k = 0; k < patch.length; ++k) sum += in[(patch.start + k) % n];
+    for_each_run(patches_[a], n, [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
+      sum += in.segment(first, count).sum();
+    });
     coarse_rhs_[static_cast<Eigen::Index>(a)] = sum;
   }
   const Vector levels = coarse_.solve(coarse_rhs_);
   for (std::size_t a = 0; a < patches_.size(); ++a) {
-    const Patch& patch = patches_[a];
     const double level = levels[static_cast<Eigen::Index>(a)];
-    for (Eigen::Index k = 0; k < patch.length; ++k) out[(patch.start + k) % n] += level;
+    for_each_run(patches_[a], n, [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
+      out.segment(first, count).array() += level;
+    });
   }
 }
 

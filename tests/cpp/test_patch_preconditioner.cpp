@@ -55,6 +55,45 @@ TEST(PatchPreconditioner, BlockSumsEqualTheNaiveSum) {
   }
 }
 
+// Every patch shares the leading blocks of one Toeplitz factor; each local
+// solve must equal a Cholesky solve of that patch's own dense matrix, for
+// patches of every length up to the factor's order and one across x = 0.
+TEST(PatchPreconditioner, LocalSolvesEqualEachPatchsOwnDenseSolve) {
+  const std::size_t n = 2048;
+  const Kernel kernel(n, 0.02, 0.5);
+  const double compliance = 3e-7;
+  PatchPreconditioner preconditioner(kernel, 128, /*max_coarse_size=*/0);
+  std::vector<char> free(n, 0);
+  std::vector<Patch> patches = {{2040, 20}, {30, 1}, {40, 2}, {60, 37}, {200, 127},
+                                {400, 128}, {700, 64}, {900, 5}};
+  for (const Patch& patch : patches) {
+    for (Eigen::Index k = 0; k < patch.length; ++k) free[(patch.start + k) % n] = 1;
+  }
+  ASSERT_TRUE(preconditioner.update(free, compliance));
+  ASSERT_EQ(preconditioner.patch_count(), patches.size());
+  std::mt19937 random(5);
+  std::normal_distribution<double> normal;
+  Vector in = Vector::Zero(n), out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (free[i]) in[i] = normal(random);
+  }
+  preconditioner.apply(in, out);
+  for (const Patch& patch : patches) {
+    viscorough::IndexList indices(static_cast<std::size_t>(patch.length));
+    Vector local(patch.length);
+    for (Eigen::Index k = 0; k < patch.length; ++k) {
+      indices[k] = (patch.start + k) % static_cast<Eigen::Index>(n);
+      local[k] = in[indices[k]];
+    }
+    const Vector expected = (compliance * kernel.dense(indices)).llt().solve(local);
+    for (Eigen::Index k = 0; k < patch.length; ++k) {
+      // Measured agreement ~1e-15 relative: the same arithmetic, in another order.
+      EXPECT_NEAR(out[indices[k]], expected[k], 1e-11 * expected.cwiseAbs().maxCoeff())
+          << "patch at " << patch.start << " of length " << patch.length;
+    }
+  }
+}
+
 // CG needs M symmetric positive definite on the free set, zero outside it.
 TEST(PatchPreconditioner, IsSymmetricPositiveDefiniteOnTheFreeSet) {
   const std::size_t n = 1024;

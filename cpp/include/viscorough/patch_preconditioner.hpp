@@ -59,8 +59,10 @@ class PatchPreconditioner {
   std::size_t max_coarse_size_;
   double compliance_ = 0.0;
   std::vector<Patch> patches_;
-  std::vector<Eigen::LLT<Eigen::MatrixXd>> local_;  // empty factor: FFT-preconditioned
-  std::vector<bool> local_exact_;
+  // Lower Cholesky factor of [G] on the first factor_order_ points: its
+  // leading L x L block factors every patch of length L <= factor_order_.
+  Eigen::MatrixXd toeplitz_lower_;
+  Eigen::Index factor_order_ = 0;
   Eigen::MatrixXd coarse_matrix_;  // E = Z' K Z, kept to reuse its entries
   Eigen::LLT<Eigen::MatrixXd> coarse_;
   bool coarse_ok_ = false;
