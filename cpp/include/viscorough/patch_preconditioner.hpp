@@ -32,11 +32,11 @@ std::vector<Patch> find_patches(const std::vector<char>& mask);
 /// `max_coarse_size` patches; beyond, local solves only).
 class PatchPreconditioner {
  public:
-  // max_local_size: patches longer than this take the FFT inverse kernel; a
-  // dense Cholesky costs m^3/3 per face change. 128 measured best on the
-  // paper's base case (cold solve at N = 16384: 70 ms against 75 ms at 256,
-  // 104 ms at 512 and 183 ms at 2048; warm steps equal from 128 up).
-  explicit PatchPreconditioner(const Kernel& kernel, Eigen::Index max_local_size = 128,
+  // max_local_size: patches longer than this take the FFT inverse kernel. A
+  // local solve costs 2 L^2 per iteration and no factorisation (one shared
+  // factor). On the paper's study 256 measured best: a case at H = 0.9 took
+  // 10.1 s against 13.1 s at 128 and 10.0 s at 512; H = 0.6 equal.
+  explicit PatchPreconditioner(const Kernel& kernel, Eigen::Index max_local_size = 256,
                                std::size_t max_coarse_size = 1024);
 
   /// Rebuild for this free set and compliance if either changed. Returns true
