@@ -101,8 +101,13 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
   exact_gap();
   double free_norm2 = 0.0;
   double chopped_norm2 = split_gradient(free_norm2);
-  precondition(false);
-  direction_ = preconditioned_;
+  // The search direction is built only when an iteration needs it: a warm
+  // start that already meets the tolerance, and the exact gap that confirms
+  // convergence, then cost no preconditioner solve (most steps of a steady
+  // cycle take zero or one iteration).
+  enum class Direction { current, restart, conjugate };
+  Direction pending = Direction::restart;
+  double last_curvature = 0.0;
   int iteration = 0;
   int since_exact = 0;
   double res = 0.0;
@@ -116,14 +121,24 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
       exact_gap();
       since_exact = 0;
       chopped_norm2 = split_gradient(free_norm2);
-      precondition(false);
-      direction_ = preconditioned_;
+      pending = Direction::restart;
       --iteration;
       continue;
     }
     if (iteration >= options_.max_iterations || !std::isfinite(res)) {
       fail("cg", res, iteration);
     }
+    if (pending == Direction::restart) {
+      precondition(false);
+      direction_ = preconditioned_;
+    } else if (pending == Direction::conjugate) {
+      // The face is unchanged since the last CG step: response_ still holds
+      // K d of the previous direction, and the preconditioner stands.
+      precondition(true);
+      const double conjugation = preconditioned_.dot(response_) / last_curvature;
+      direction_ = preconditioned_ - conjugation * direction_;
+    }
+    pending = Direction::current;
 
     bool projected = false;
     if (chopped_norm2 > proportioning_ratio * proportioning_ratio * free_norm2) {
@@ -156,9 +171,8 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
         ++since_exact;
         if (since_exact < exact_gap_interval_) {
           chopped_norm2 = split_gradient(free_norm2);
-          precondition(true);
-          const double conjugation = preconditioned_.dot(response_) / curvature;
-          direction_ = preconditioned_ - conjugation * direction_;
+          pending = Direction::conjugate;
+          last_curvature = curvature;
           continue;
         }
       } else {
@@ -178,8 +192,7 @@ void ConjugateGradientSolver::solve_mean_gap(const Vector& heights, double compl
       since_exact = 0;
     }
     chopped_norm2 = split_gradient(free_norm2);
-    precondition(false);
-    direction_ = preconditioned_;
+    pending = Direction::restart;
   }
   solution.mean_gap = mean_gap;
   solution.iterations = iteration;
