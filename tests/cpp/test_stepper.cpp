@@ -170,9 +170,9 @@ TEST(Stepper, LeeRadokForMonotonicIndentationWithPaperScheme) {
       const ContactSolution unit =
           elastic_solution(heights, 1.0, Control::mean_gap, separation);
       unit_loads.push_back(unit.load);
-      const double unit_area =
-          stepper.kernel().element_width() *
-          static_cast<double>((unit.pressure.array() > 0.0).count());
+      // Compared as element counts: areas are a x count, and a fused
+      // multiply-add (-march=native) may round a x count - area to 1e-15 a.
+      const Eigen::Index unit_count = (unit.pressure.array() > 0.0).count();
       const StepRecord record = stepper.step(t, Control::mean_gap, separation);
       expect_finite(stepper, t);
 
@@ -186,14 +186,14 @@ TEST(Stepper, LeeRadokForMonotonicIndentationWithPaperScheme) {
       worst_discrete = worst_of(worst_discrete, std::abs(record.load / discrete - 1.0));
       worst_continuum =
           worst_of(worst_continuum, std::abs(record.load / continuum - 1.0));
-      worst_area = worst_of(worst_area, std::abs(record.contact_area - unit_area) /
-                                            stepper.kernel().element_width());
+      const long count = std::lround(record.contact_area / stepper.kernel().element_width());
+      worst_area = worst_of(worst_area, std::abs(static_cast<double>(count - unit_count)));
     }
     continuum_errors.push_back(worst_continuum);
     const std::string label = "dt = tau_R / " + std::to_string(steps / 5);
     report("Lee-Radok, stepper vs discrete relaxation, " + label, worst_discrete);
     report("Lee-Radok, stepper vs E_R sum, " + label, worst_continuum);
-    report("Lee-Radok, area vs elastic area / a, " + label, worst_area);
+    report("Lee-Radok, contact elements vs elastic ones, " + label, worst_area);
     // Measured: <= 1.5e-11 at all three steps (solver tolerance 1e-12, plus the
     // unit-modulus solves); the areas equal to the element.
     EXPECT_LT(worst_discrete, 1e-9) << label;
