@@ -533,8 +533,9 @@ int main(int argc, char** argv) {
       configure(benchmark::RegisterBenchmark(
                     ("history_recursive" + n + "/step:" + std::to_string(step)).c_str(),
                     history_update, points, "recursive", step),
-                benchmark::kMicrosecond, 5)
-          ->Iterations(200);
+                benchmark::kMicrosecond, 9)
+          ->Iterations(1000);  // a median of 9 x 1000 updates: one noisy burst on
+                               // a shared machine moved a median of 5 x 200 by 20 %
     }
     if (points <= 4096) {
       for (int step : {10, 100, 1000}) {

@@ -105,15 +105,33 @@ bool PatchPreconditioner::update(const std::vector<char>& free, double complianc
   // O(patches^2) assembly and O(patches^3) factorisation would outweigh the
   // iterations saved: no coarse space then.
   const Eigen::Index count = static_cast<Eigen::Index>(patches_.size());
+  // Where the patches only moved their ends by a few points since the coarse
+  // matrix was factored, keep that factor: E_old is still symmetric positive
+  // definite, so M stays a valid preconditioner, and refactoring it (count^3/3)
+  // at every face change cost more than the iterations it saves.
+  if (coarse_ok_ && same_compliance &&
+      factored_patches_.size() == patches_.size()) {
+    bool close = true;
+    for (std::size_t a = 0; a < patches_.size() && close; ++a) {
+      const Patch& now = patches_[a];
+      const Patch& then = factored_patches_[a];
+      const Eigen::Index slack = std::max<Eigen::Index>(2, then.length / 8);
+      close = std::abs(now.start - then.start) <= slack &&
+              std::abs(now.length - then.length) <= slack;
+    }
+    if (close) return true;
+  }
   coarse_ok_ = false;
   if (count == 0 || static_cast<std::size_t>(count) > max_coarse_size_) {
     coarse_matrix_.resize(0, 0);
+    factored_patches_.clear();
     return true;
   }
   std::map<std::pair<Eigen::Index, Eigen::Index>, Eigen::Index> old_index;
-  if (same_compliance && coarse_matrix_.rows() == static_cast<Eigen::Index>(old_patches.size())) {
-    for (std::size_t a = 0; a < old_patches.size(); ++a) {
-      old_index[{old_patches[a].start, old_patches[a].length}] =
+  if (same_compliance &&
+      coarse_matrix_.rows() == static_cast<Eigen::Index>(factored_patches_.size())) {
+    for (std::size_t a = 0; a < factored_patches_.size(); ++a) {
+      old_index[{factored_patches_[a].start, factored_patches_[a].length}] =
           static_cast<Eigen::Index>(a);
     }
   }
@@ -140,6 +158,7 @@ bool PatchPreconditioner::update(const std::vector<char>& free, double complianc
   coarse_matrix_.swap(coarse);
   coarse_.compute(coarse_matrix_);
   coarse_ok_ = coarse_.info() == Eigen::Success;
+  factored_patches_ = patches_;
   coarse_rhs_.resize(count);
   return true;
 }

@@ -109,7 +109,13 @@ TEST(PatchPreconditioner, IsSymmetricPositiveDefiniteOnTheFreeSet) {
     EXPECT_FALSE(preconditioner.update(free, 1e-6));  // unchanged: no rebuild
     std::normal_distribution<double> normal;
     Vector x(n), y(n), mx(n), my(n);
-    for (int trial = 0; trial < 5; ++trial) {
+    for (int trial = 0; trial < 6; ++trial) {
+      if (trial == 3) {
+        // The long patch grows by one point at each end: the same patches,
+        // so the coarse factor of the old ends is kept; M must stay SPD.
+        free[99] = free[140] = 1;
+        ASSERT_TRUE(preconditioner.update(free, 1e-6));
+      }
       for (std::size_t i = 0; i < n; ++i) {
         x[i] = free[i] ? normal(random) : 0.0;
         y[i] = free[i] ? normal(random) : 0.0;

@@ -65,6 +65,7 @@ class PatchPreconditioner {
   Eigen::Index factor_order_ = 0;
   Eigen::MatrixXd coarse_matrix_;  // E = Z' K Z, kept to reuse its entries
   Eigen::LLT<Eigen::MatrixXd> coarse_;
+  std::vector<Patch> factored_patches_;  // the patches coarse_ was built for
   bool coarse_ok_ = false;
   bool any_long_ = false;
   std::vector<long double> double_prefix_;  // D(k) = sum_{m<k} sum_{l<m} g(l)
