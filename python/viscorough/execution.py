@@ -130,7 +130,7 @@ def run_case(study: Study, point: int, realization: int) -> CaseResult:
             work_at, search.omega_min, search.omega_max,
             points_per_decade=search.points_per_decade, tolerance=search.tolerance,
             known=dict(zip(study.omega, work)),
-            max_evaluations=search.max_evaluations,
+            max_evaluations=search.max_evaluations, method=search.method,
         )
         calls += peak.evaluations
         work_max, omega_max = peak.value, peak.omega

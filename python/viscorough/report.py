@@ -188,7 +188,7 @@ def write_report(results, directory, example_figures: Optional[Dict[str, Path]] 
         + ", ".join(f"{w:g}" for w in study.omega),
         f"* W~_max search: Omega in [{study.search.omega_min:g}, "
         f"{study.search.omega_max:g}], {study.search.points_per_decade} per decade, "
-        f"tolerance {study.search.tolerance:g} in log10 Omega",
+        f"tolerance {study.search.tolerance:g} in log10 Omega ({study.search.method})",
         f"* solver: {study.solver.steps_per_cycle} steps per cycle, scheme "
         f"{study.solver.scheme}, solver {study.solver.solver}, start "
         f"{study.solver.start}, tol {study.solver.tol:g}, steady_tol "

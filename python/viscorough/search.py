@@ -1,4 +1,4 @@
-"""The maximum of a bell-shaped W~(Omega) and where it occurs, by a bracketing search.
+"""The maximum of a bell-shaped W~(Omega) and where it occurs: bracket, then locate.
 
 Two stages, both in x = log10 Omega:
 
@@ -8,16 +8,32 @@ Two stages, both in x = log10 Omega:
    at an end of the grid, the grid is extended outwards, one step at a time,
    up to ``extend`` steps; if it still sits at the end, the end is returned
    and flagged (``at_edge``): W~_max is then only a lower bound.
-2. Locate: a bounded Brent search (golden section with parabolic steps;
-   scipy.optimize.minimize_scalar(method="bounded"), i.e. fminbound) inside
-   the bracket, to an absolute tolerance ``tolerance`` on x.
+2. Locate, inside the bracket, by one of two methods:
+
+   * "parabolic" (the default): successive parabolic interpolation through the
+     bracketing triple, which starts from values already known, safeguarded by
+     golden-section steps where the parabola is not concave or peaks outside
+     the bracket. It stops when the parabola's vertex lies within
+     tolerance / 2 of the best point evaluated. On a smooth bell this takes one
+     to four evaluations where the bounded Brent search takes five to eight,
+     and each W~ costs a simulation to the periodic steady state.
+   * "brent": a bounded Brent search (scipy.optimize.minimize_scalar(
+     method="bounded"), i.e. fminbound), which does not use the known interior
+     point, to an absolute tolerance ``tolerance`` on x.
 
 Stated tolerance. fminbound stops when the point it returns is within
 2 (sqrt(eps) |x| + tolerance / 3) of both ends of its final bracket, so for a
 function unimodal in the bracket log10 Omega_max is within ``tolerance`` of the
-true maximiser, and W~_max, the largest value evaluated, is below the true
-maximum by at most |d2W/dx2| tolerance^2 / 2 (the quadratic term of the Taylor
-series at the maximum), plus the error of each evaluation itself.
+true maximiser. The parabolic stop is a convergence test, not a bracket: the
+vertex of a parabola through three values near the peak is in error by the
+cubic term of the Taylor series, so log10 Omega_max is within tolerance / 2
+plus that error (measured on analytic bells: within 0.006 decades at
+tolerance 0.01 and 0.05). It matches the solver's own resolution: a W~ in
+error by steady_tol = 1e-3 relative moves the vertex of a bell with
+|W''| / W = 4.5 per decade^2 by about 0.015 decades. Either way W~_max, the
+largest value evaluated, is below the true maximum by at most
+|d2W/dx2| dx^2 / 2 for a distance dx to the maximiser, plus the error of each
+evaluation itself.
 """
 
 from __future__ import annotations
@@ -29,7 +45,9 @@ from typing import Callable, Dict, Iterable, Optional
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-__all__ = ["Peak", "find_peak", "coarse_grid", "SearchBudgetError"]
+__all__ = ["Peak", "find_peak", "coarse_grid", "SearchBudgetError", "METHODS"]
+
+METHODS = ("parabolic", "brent")
 
 
 class SearchBudgetError(RuntimeError):
@@ -114,6 +132,59 @@ class _Evaluations:
         return omegas, np.array([self.table[omega] for omega in omegas])
 
 
+_GOLDEN = (3.0 - math.sqrt(5.0)) / 2.0
+
+
+def _vertex(a: float, b: float, c: float, fa: float, fb: float, fc: float) -> float:
+    """x of the extremum of the parabola through (a, fa), (b, fb), (c, fc); NaN
+    where it is not a maximum (the three points are not concave)."""
+    p = (b - a) * (fb - fc)
+    q = (b - c) * (fb - fa)
+    denominator = p - q
+    if not denominator > 0.0:  # fb above the chord: a maximum inside (a, c)
+        return float("nan")
+    return b - 0.5 * ((b - a) * p - (b - c) * q) / denominator
+
+
+def _parabolic(evaluations: _Evaluations, a: float, b: float, c: float,
+               tolerance: float) -> bool:
+    """Successive parabolic interpolation for the maximum in the bracket a < b < c
+    (f(b) >= f(a), f(c)), in x = log10 Omega, safeguarded by golden-section
+    steps. Stops when the vertex of the parabola through the bracket lies within
+    tolerance / 2 of the best point evaluated. Returns True when it stopped so.
+    """
+    f = lambda x: evaluations(10.0**x)  # noqa: E731
+    fa, fb, fc = f(a), f(b), f(c)
+    while True:
+        vertex = _vertex(a, b, c, fa, fb, fc)
+        if not (a < vertex < c):
+            # Not concave, or a vertex outside: golden section of the longer side.
+            vertex = b + _GOLDEN * ((c - b) if c - b > b - a else (a - b))
+        elif abs(vertex - b) <= tolerance / 2:
+            return True
+        # Never closer than tolerance / 4 to a point already evaluated: the
+        # values carry the solver's noise, and a step smaller than the
+        # tolerance cannot move the answer by more than it.
+        for end in (a, c):
+            if abs(vertex - end) < tolerance / 4:
+                vertex = end + math.copysign(tolerance / 4, b - end)
+        if abs(vertex - b) < tolerance / 4:
+            vertex = b + math.copysign(tolerance / 4, vertex - b)
+        if not (a < vertex < c):
+            return True  # the bracket is narrower than the tolerance
+        value = f(vertex)
+        if value > fb:
+            if vertex < b:
+                c, fc = b, fb
+            else:
+                a, fa = b, fb
+            b, fb = vertex, value
+        elif vertex < b:
+            a, fa = vertex, value
+        else:
+            c, fc = vertex, value
+
+
 def find_peak(
     function: Callable[[float], float],
     omega_min: float,
@@ -123,6 +194,7 @@ def find_peak(
     known: Optional[Iterable] = None,
     max_evaluations: int = 40,
     extend: int = 3,
+    method: str = "parabolic",
 ) -> Peak:
     """The maximum of function(Omega) > 0 and the Omega where it occurs.
 
@@ -130,11 +202,14 @@ def find_peak(
     Omega list: used for bracketing, never recomputed, and a coarse-grid point
     within a quarter of a grid step of a known one is skipped. tolerance: on
     log10 Omega (see the module docstring). max_evaluations: new calls of
-    `function` allowed in all; when the bounded search runs out of them it stops
+    `function` allowed in all; when the locating stage runs out of them it stops
     with converged=False (the bracketing itself raises SearchBudgetError).
+    method: "parabolic" or "brent", the locating stage (module docstring).
     """
     if not (tolerance > 0):
         raise ValueError(f"tolerance must be > 0 (decades of Omega), got {tolerance}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     evaluations = _Evaluations(function, known or {}, int(max_evaluations))
     grid = coarse_grid(omega_min, omega_max, points_per_decade)
     step = math.log10(grid[1] / grid[0])
@@ -170,12 +245,16 @@ def find_peak(
         try:
             if remaining < 2:
                 raise SearchBudgetError("budget used up by the bracketing")
-            result = minimize_scalar(
-                lambda x: -evaluations(10.0**x), bounds=(left, right),
-                method="bounded",
-                options={"xatol": tolerance, "maxiter": remaining - 1},
-            )
-            converged = bool(result.success)
+            if method == "parabolic":
+                converged = _parabolic(evaluations, left, math.log10(omegas[best]),
+                                       right, tolerance)
+            else:
+                result = minimize_scalar(
+                    lambda x: -evaluations(10.0**x), bounds=(left, right),
+                    method="bounded",
+                    options={"xatol": tolerance, "maxiter": remaining - 1},
+                )
+                converged = bool(result.success)
         except SearchBudgetError:
             converged = False
 

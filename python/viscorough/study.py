@@ -44,6 +44,7 @@ else:  # pragma: no cover - Python < 3.11
 
 from .material import Material
 from .profile import Profile
+from .search import METHODS as SEARCH_METHODS
 from .simulate import SCHEMES, SOLVERS, STARTS
 
 __all__ = [
@@ -338,7 +339,8 @@ class SearchSpec:
 
     A coarse grid from omega_min to omega_max with points_per_decade points per
     decade of Omega brackets the maximum (together with the study's own omega
-    values); a bounded Brent search in log10 Omega then locates it to
+    values); in log10 Omega, successive parabolic interpolation
+    (method="parabolic") or a bounded Brent search ("brent") then locates it to
     ``tolerance`` (in log10 Omega: 0.01 is 2.3 % in Omega). At most
     max_evaluations simulations per case for the whole search.
     """
@@ -349,6 +351,7 @@ class SearchSpec:
     points_per_decade: int = 3
     tolerance: float = 0.01
     max_evaluations: int = 40
+    method: str = "parabolic"
 
     def __post_init__(self):
         if not isinstance(self.enabled, bool):
@@ -370,6 +373,7 @@ class SearchSpec:
         _frozen_set(self, "tolerance", tolerance)
         _frozen_set(self, "max_evaluations", _integer(
             "search.max_evaluations", self.max_evaluations, 3))
+        _choice("search.method", self.method, SEARCH_METHODS)
 
 
 @dataclass(frozen=True)

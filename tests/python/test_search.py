@@ -28,12 +28,13 @@ def test_coarse_grid():
         coarse_grid(10.0, 1.0, 3)
 
 
-@pytest.mark.parametrize("omega0", [0.37, 1.0, 6.8, 41.0])
+@pytest.mark.parametrize("method", ["parabolic", "brent"])
+@pytest.mark.parametrize("omega0", [0.37, 1.0, 6.8, 7.9, 41.0])
 @pytest.mark.parametrize("tolerance", [0.05, 0.01, 0.001])
-def test_analytic_bell(omega0, tolerance):
+def test_analytic_bell(omega0, tolerance, method):
     a = 1.3
     peak = find_peak(bell(omega0, a), 0.1, 100.0, points_per_decade=3,
-                     tolerance=tolerance)
+                     tolerance=tolerance, method=method)
     assert peak.converged and not peak.at_edge
     # The stated tolerance on log10 Omega ...
     assert abs(math.log10(peak.omega / omega0)) <= tolerance
@@ -72,10 +73,29 @@ def test_maximum_outside_the_range():
 
 
 def test_budget():
-    peak = find_peak(bell(6.8), 0.1, 100.0, 3, 1e-6, max_evaluations=12)
+    peak = find_peak(bell(6.8), 0.1, 100.0, 3, 1e-6, max_evaluations=12,
+                     method="brent")
     assert not peak.converged and peak.evaluations <= 12
+    # Parabolic interpolation converges faster: it needs a tighter tolerance
+    # (or a smaller budget) to run out.
+    peak = find_peak(bell(6.8), 0.1, 100.0, 3, 1e-12, max_evaluations=11)
+    assert not peak.converged and peak.evaluations <= 11
     with pytest.raises(SearchBudgetError):
         find_peak(bell(6.8), 0.1, 100.0, 3, 0.01, max_evaluations=5)
+    with pytest.raises(ValueError, match="method must be one of parabolic, brent"):
+        find_peak(bell(6.8), 0.1, 100.0, method="golden")
+
+
+def test_parabolic_needs_fewer_evaluations_than_brent():
+    """The point of the parabolic default: it starts from the known triple.
+    Measured on these bells: 1 to 4 evaluations after the grid, against 5 to 8."""
+    for omega0 in (0.37, 6.8, 7.9, 41.0):
+        grid = coarse_grid(0.1, 100.0, 3)
+        known = {omega: bell(omega0)(omega) for omega in grid}
+        counts = {method: find_peak(bell(omega0), 0.1, 100.0, 3, 0.01, known=known,
+                                    method=method).evaluations
+                  for method in ("parabolic", "brent")}
+        assert counts["parabolic"] < counts["brent"], (omega0, counts)
 
 
 def test_solver_peak_agrees_with_a_dense_grid():

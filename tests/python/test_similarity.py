@@ -77,13 +77,18 @@ def assert_case_matches(ds, case, truth):
     p, r = case
     used = truth.search_omega.size
     np.testing.assert_allclose(ds["work"].values[p, r], truth.work, rtol=1e-10)
-    for name in ("search_omega", "search_work"):
+    # The parabolic search places each new Omega at the vertex through the
+    # values found so far, so the differences between two similar problems
+    # (each solved to tol = 1e-10) move its Omegas: by dW / (|W''| h), h the
+    # spacing of the three points, measured 6.8e-10 relative in Omega and
+    # 1.1e-10 in W.
+    for name, rtol in (("search_omega", 5e-9), ("search_work", 5e-10)):
         np.testing.assert_allclose(ds[name].values[p, r, :used], getattr(truth, name),
-                                   rtol=1e-10, err_msg=name)
+                                   rtol=rtol, err_msg=name)
     assert np.all(np.isnan(ds["search_omega"].values[p, r, used:]))
-    for name in ("work_max", "omega_max"):  # NaN with the search disabled
+    for name, rtol in (("work_max", 5e-10), ("omega_max", 5e-9)):  # NaN: no search
         assert float(ds[name].values[p, r]) == pytest.approx(
-            getattr(truth, name), rel=1e-10, nan_ok=True), name
+            getattr(truth, name), rel=rtol, nan_ok=True), name
     np.testing.assert_array_equal(ds["cycles"].values[p, r], truth.cycles)
     assert bool(ds["peak_at_edge"].values[p, r]) == truth.at_edge
     assert bool(ds["search_converged"].values[p, r]) == truth.converged

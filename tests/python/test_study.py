@@ -104,6 +104,9 @@ def line_of(text: str, needle: str) -> int:
         # a bad choice
         ('points_per_min_wavelength = 4', 'points_per_min_wavelength = 4\n'
          'amplitudes = "uniform"', "profile.amplitudes", "amplitudes", "gaussian"),
+        # a search method that does not exist
+        ("[search]", '[search]\nmethod = "golden"', "search.method", "method",
+         "'parabolic', 'brent'"),
         # the law would let the gap close
         ("ds = 0.035", "ds = 0.5", "law.ds", "ds = 0.5", "s0 - |ds| > 0"),
         # unknown section
