@@ -55,6 +55,10 @@ class Result:
     time (s), separation s (m), load P (N/m), contact_area A (m),
     contact_fraction A/lambda, iterations and residual of each contact solve;
     pressure and displacement (m) have one row per entry of field_times.
+    state_changes: for a periodic run to the steady state (cycles=None,
+    history="recursive"), the relative change of the internal state over each
+    cycle, ||X_end - X_start|| / ||X_end|| (Frobenius, over the internal
+    variables and the last pressure); None otherwise.
     """
 
     time: np.ndarray
@@ -73,6 +77,7 @@ class Result:
     cycles: Optional[int] = None
     options: dict = field(default_factory=dict)
     final_state: Optional[State] = None
+    state_changes: Optional[np.ndarray] = None
 
     @property
     def contact_fraction(self) -> np.ndarray:
@@ -264,7 +269,9 @@ def simulate(
 
     Time grid: `times` if given; otherwise, for a periodic law, steps_per_cycle
     steps per period over `cycles` periods, or (cycles=None) period after period
-    until W changes by less than steady_tol (relative) between two cycles; for a
+    until the periodic steady state: W within steady_tol (relative) of its limit
+    by the geometric-tail rule, or a cycle that brings the internal state back
+    to within steady_tol / 10 of where it started (Result.state_changes); for a
     piecewise-linear law, its own knot times.
 
     keep_fields: None, "all", "last-cycle", or times at which p(x) and u(x) are
@@ -353,6 +360,7 @@ def simulate(
 
     chunks = []
     completed_cycles = None
+    state_changes = None
     if steps_per_cycle_used is None:
         initial(float(times[0]))
         keep = _keep_indices(keep_fields, times, None)
@@ -368,8 +376,9 @@ def simulate(
             chunks.append((times, run_chunk(times, keep)))
             completed_cycles = int(cycles)
         else:
-            chunks, completed_cycles = _run_to_steady_state(
-                run_chunk, law, dt, n, steady_tol, int(max_cycles), keep_fields
+            chunks, completed_cycles, state_changes = _run_to_steady_state(
+                run_chunk, law, dt, n, steady_tol, int(max_cycles), keep_fields,
+                stepper.state if history == "recursive" else None,
             )
 
     def gather(key):
@@ -412,6 +421,7 @@ def simulate(
                      start=start if isinstance(start, str) else "state",
                      tol=tol, steady_tol=steady_tol, warm_start=warm_start),
         final_state=final_state,
+        state_changes=state_changes,
     )
 
 
@@ -455,8 +465,26 @@ def _steady(works, steady_tol) -> bool:
     return change * ratio / (1.0 - ratio) <= steady_tol * abs(works[-1])
 
 
-def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fields):
-    """Cycle after cycle until W changes by < steady_tol (relative) between cycles.
+# A cycle whose internal state comes back to where it started, to this
+# fraction of steady_tol, is periodic: its W is the steady one. Measured on the
+# paper's base case (Omega = 0.1 to 100, tol 1e-6): a cycle's W error against
+# the steady state is at most 0.4 x its state change up to Omega = 21.5 and
+# 1.6 x at Omega = 100 (slow transients), and 2.8e-5 at the state-change floor
+# of about 1.5e-6 that the contact tolerance sets.
+STATE_CHANGE_FRACTION = 0.1
+
+
+def _periodic(state_change, steady_tol) -> bool:
+    return state_change is not None and state_change <= STATE_CHANGE_FRACTION * steady_tol
+
+
+def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fields,
+                         cycle_state=None):
+    """Cycle after cycle until the steady state: W within steady_tol of its limit
+    (:func:`_steady`), or a cycle that brings the internal state back to where it
+    started (`cycle_state` reads it; :func:`_periodic`). After a transient that
+    dies within a cycle (low Omega) that takes two cycles where the W rule takes
+    three.
 
     Requested fields are kept as each cycle runs; with "last-cycle" the previous
     cycle's fields are dropped when a new cycle completes.
@@ -469,7 +497,8 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
         keep_fields is not None and np.any(keep_fields <= dt / 2)
     )
     chunks.append((first, run_chunk(first, np.zeros(int(keep_first), dtype=int))))
-    works = []
+    works, state_changes = [], []
+    state = cycle_state() if cycle_state is not None else None
     previous_tail = (chunks[0][1]["load"][-1], chunks[0][1]["mean_gap"][-1])
     for cycle in range(max_cycles):
         cycle_times = dt * np.arange(cycle * n + 1, (cycle + 1) * n + 1)
@@ -496,8 +525,19 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
         times = np.concatenate([[cycle_times[0] - dt], cycle_times])
         previous_tail = (load[-1], separation[-1])
         works.append(_cycle_work(times, load, separation, law))
-        if _steady(works, steady_tol):
-            return chunks, len(works)
+        change = None
+        if state is not None:
+            new_state = cycle_state()
+            # Sums of squares, not np.linalg.norm: its BLAS call wakes
+            # OpenBLAS threads that then spin against the solver (measured: a
+            # study case 70 % slower).
+            change = float(np.sqrt(np.square(new_state - state).sum()
+                                   / max(np.square(new_state).sum(), 1e-300)))
+            state_changes.append(change)
+            state = new_state
+        if _steady(works, steady_tol) or _periodic(change, steady_tol):
+            return chunks, len(works), (np.asarray(state_changes)
+                                        if state is not None else None)
     error = ConvergenceError(
         f"no periodic steady state after max_cycles={max_cycles} cycles: W changed "
         f"by {abs(works[-1] - works[-2]):.3e} J/m (relative "

@@ -15,7 +15,7 @@ import pytest
 
 import viscorough as vr
 from conftest import make_rough_profile, paper_material
-from viscorough.simulate import _steady
+from viscorough.simulate import _periodic, _steady
 
 STEPS = 16
 
@@ -51,9 +51,12 @@ def test_cycles_none_reaches_the_steady_state(profile, omega, steady_tol, start)
     assert result.time.size == 32 * cycles + 1
     grid = law.period / 32 * np.arange(result.time.size)
     np.testing.assert_allclose(result.time, grid, rtol=1e-13, atol=0)
-    # It stopped at the first cycle that met the rule.
-    assert _steady(list(works), steady_tol)
-    assert not any(_steady(list(works[:k]), steady_tol) for k in range(2, cycles))
+    # It stopped at the first cycle that met either rule.
+    changes = result.state_changes
+    assert changes.size == cycles
+    assert _steady(list(works), steady_tol) or _periodic(changes[-1], steady_tol)
+    assert not any(_steady(list(works[:k]), steady_tol) or _periodic(changes[k - 1], steady_tol)
+                   for k in range(1, cycles))
     # A fixed-cycle run is the same computation (measured: identical; 20 tol of
     # slack should FFTW pick another plan), and later cycles stay put.
     longer = vr.simulate(profile, paper_material(), law, steps_per_cycle=32,
@@ -61,6 +64,27 @@ def test_cycles_none_reaches_the_steady_state(profile, omega, steady_tol, start)
     np.testing.assert_allclose(longer.load[: result.load.size], result.load, rtol=2e-9)
     steady = longer.dissipated_work()[-1]
     assert works[-1] == pytest.approx(steady, rel=steady_tol)
+
+
+@pytest.mark.parametrize("omega", [0.2, 1.0])
+def test_a_cycle_that_returns_to_its_start_state_is_steady(profile, omega):
+    """At low Omega the memory of the start dies within a cycle: the second
+    cycle brings the internal state back to where it started, and its W is the
+    steady one (truth: the W of cycle 12), a cycle before the W rule could say
+    so (it needs three values for the tail)."""
+    law = paper_law(profile, omega)
+    result = vr.simulate(profile, paper_material(), law, steps_per_cycle=32,
+                         cycles=None, steady_tol=1e-3, start="relaxed")
+    assert result.cycles == 2
+    assert _periodic(result.state_changes[-1], 1e-3)
+    assert not _steady(list(result.dissipated_work()), 1e-3)
+    longer = vr.simulate(profile, paper_material(), law, steps_per_cycle=32, cycles=12,
+                         start="relaxed")
+    # Measured (simulate's default tol 1e-10): state changes 2.8e-10 and
+    # 4.6e-10 over cycle 2, W 2e-11 and 8e-11 from cycle 12's; 1e-6 leaves
+    # room for the tolerance, 1e-3 would be the rule's promise.
+    assert result.dissipated_work()[-1] == pytest.approx(
+        longer.dissipated_work()[-1], rel=1e-6)
 
 
 @pytest.mark.parametrize("ratio", [0.05, 0.5, 0.9, -0.6])
@@ -267,9 +291,10 @@ def test_start_from_a_steady_state_is_steady_at_once(profile):
                          steady_tol=1e-6, start="relaxed")
     again = vr.simulate(profile, material, law, steps_per_cycle=32, cycles=None,
                         steady_tol=1e-4, start=steady.final_state)
-    # Measured: 2 cycles (against 15 from the relaxed start), W 5.3e-7 apart:
-    # both runs are within their steady_tol of the same limit.
-    assert again.cycles == 2
+    # Measured: 1 cycle (against 15 from the relaxed start): it brings the state
+    # back to its start to 1.1e-6 <= steady_tol / 10; W 5.3e-7 apart: both runs
+    # are within their steady_tol of the same limit.
+    assert again.cycles == 1 and again.state_changes[0] <= 1e-5
     assert again.dissipated_work()[-1] == pytest.approx(steady.dissipated_work()[-1],
                                                         rel=1e-6 + 1e-4)
 
