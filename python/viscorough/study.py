@@ -383,17 +383,18 @@ class SolverSpec:
     The defaults keep W~ within 0.5 % of its converged value (issue 4). Measured
     against tol = 1e-10, steady_tol = 1e-7 on the paper's profiles with H = 0.6
     and 0.9 at Omega = 1, 6.8, 46.42 and 100, the two tolerances together move
-    W~ by at most 3.4e-5 up to Omega = 6.8, 6.5e-4 at 46.42 and 1.5e-3 at 100
-    (where the transient decays at more than one rate, so its geometric tail is
-    underestimated); 32 steps per cycle add at most 0.27 % (Omega = 1 to 46).
-    Each tenfold tighter tol costs about 20 % more CG iterations.
+    W~ by at most 4.5e-5 up to Omega = 6.8 and 1.3e-3 at 46.42 and 100, where
+    the transient decays at more than one rate, so that the geometric tail of
+    the steady rule is underestimated (tol = 1e-6 instead: 3.5e-5 and 1.5e-3,
+    with 17 to 24 % more CG iterations); 32 steps per cycle add at most 0.27 %
+    (Omega = 1 to 46).
     """
 
     steps_per_cycle: int = 32
     scheme: str = "linear"
     solver: str = "cg"
     start: str = "relaxed"
-    tol: float = 1e-6
+    tol: float = 3e-6
     steady_tol: float = 1e-3
     max_cycles: int = 200
     max_iterations: int = 20000
