@@ -88,8 +88,6 @@ double PatchPreconditioner::block_sum(Eigen::Index row_start, Eigen::Index row_e
 bool PatchPreconditioner::update(const std::vector<char>& free, double compliance) {
   std::vector<Patch> patches = find_patches(free);
   if (patches == patches_ && compliance == compliance_) return false;
-  std::vector<Patch> old_patches;
-  old_patches.swap(patches_);
   patches_.swap(patches);
   const bool same_compliance = compliance == compliance_;
   any_long_ = false;
