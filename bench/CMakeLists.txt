@@ -8,7 +8,6 @@ if(NOT benchmark_FOUND)
 endif()
 
 add_executable(viscorough_bench bench_core.cpp)
-target_link_libraries(viscorough_bench PRIVATE viscorough::core benchmark::benchmark)
-target_compile_options(viscorough_bench PRIVATE -Wall -Wextra
-  $<$<BOOL:${VISCOROUGH_WARNINGS_AS_ERRORS}>:-Werror>)
+target_link_libraries(viscorough_bench PRIVATE viscorough::core viscorough::warnings
+  benchmark::benchmark)
 message(STATUS "viscorough bench: Google Benchmark ${benchmark_VERSION}")

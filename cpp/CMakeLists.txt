@@ -10,6 +10,5 @@ add_library(viscorough_core STATIC
   src/stepper.cpp)
 add_library(viscorough::core ALIAS viscorough_core)
 target_include_directories(viscorough_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(viscorough_core PUBLIC Eigen3::Eigen PkgConfig::FFTW3)
-target_compile_options(viscorough_core PRIVATE -Wall -Wextra
-  $<$<BOOL:${VISCOROUGH_WARNINGS_AS_ERRORS}>:-Werror>)
+target_link_libraries(viscorough_core PUBLIC Eigen3::Eigen PkgConfig::FFTW3
+  PRIVATE viscorough::warnings)

@@ -1,3 +1,5 @@
+# FindPython first: pybind11 then uses it instead of its deprecated FindPythonInterp.
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
 
 pybind11_add_module(_core
@@ -6,7 +8,5 @@ pybind11_add_module(_core
   bindings/bind_material.cpp
   bindings/bind_solvers.cpp
   bindings/bind_stepper.cpp)
-target_link_libraries(_core PRIVATE viscorough::core)
-target_compile_options(_core PRIVATE -Wall -Wextra
-  $<$<BOOL:${VISCOROUGH_WARNINGS_AS_ERRORS}>:-Werror>)
+target_link_libraries(_core PRIVATE viscorough::core viscorough::warnings)
 install(TARGETS _core DESTINATION viscorough)

@@ -6,6 +6,7 @@ add_executable(viscorough_tests
   test_solvers.cpp
   test_stepper.cpp
   test_patch_preconditioner.cpp)
-target_link_libraries(viscorough_tests PRIVATE viscorough::core GTest::gtest_main)
+target_link_libraries(viscorough_tests PRIVATE viscorough::core viscorough::warnings
+  GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(viscorough_tests)
