@@ -271,7 +271,7 @@ def _require_store(path) -> None:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of the `viscorough` command; returns the exit status."""
-    from .execution import StudyFailures
+    from .execution import ExecutionError, StudyFailures
     from .store import StoreBusyError, StoreMismatchError
     from .study import StudyError
 
@@ -287,7 +287,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except StudyError as error:
         print(f"viscorough {args.command}: {error}", file=sys.stderr)
         return 2
-    except (StoreMismatchError, StoreBusyError, StudyFailures) as error:
+    except (StoreMismatchError, StoreBusyError, StudyFailures, ExecutionError) as error:
         print(f"viscorough {args.command}: {error}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

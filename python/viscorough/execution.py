@@ -42,8 +42,8 @@ from .search import find_peak
 from .simulate import simulate
 from .study import Study
 
-__all__ = ["CaseResult", "CaseFailure", "StudyFailures", "run_case", "run_study",
-           "default_workers"]
+__all__ = ["CaseResult", "CaseFailure", "StudyFailures", "ExecutionError", "run_case",
+           "run_study", "default_workers"]
 
 
 @dataclass
@@ -80,6 +80,11 @@ class CaseFailure:
     point: int
     realization: int
     message: str
+
+
+class ExecutionError(RuntimeError):
+    """The study cannot be run where it was asked to (no scheduler at the address,
+    not enough memory, ...); nothing was computed."""
 
 
 class StudyFailures(RuntimeError):
