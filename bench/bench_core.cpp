@@ -245,7 +245,8 @@ void cold_solve(benchmark::State& state, std::size_t points, const char* solver_
   const viscorough::Kernel kernel(points, profile.length, kPoissonRatio);
   viscorough::SolverOptions options;
   options.tolerance = kTolerance;
-  auto solver = viscorough::make_solver(solver_name, kernel, options);
+  auto solver =
+      viscorough::make_solver(viscorough::parse_solver(solver_name), kernel, options);
   viscorough::ContactSolution solution;
   double iterations = 0.0;
   for (auto _ : state) {
@@ -295,8 +296,8 @@ void history_update(benchmark::State& state, std::size_t points, const char* kin
                     int start_step) {
   const viscorough::Material material = base_material();
   const Eigen::Index n = static_cast<Eigen::Index>(points);
-  auto history =
-      viscorough::make_history(kind, material, n, viscorough::Scheme::linear);
+  auto history = viscorough::make_history(viscorough::parse_history(kind), material, n,
+                                          viscorough::Scheme::linear);
   const double time_step = cycle_period() / kStepsPerCycle;
   // Two pressure fields to alternate between, so that every increment is nonzero.
   const Vector first = (Vector::Random(n).array() + 1.0) * kRubberyModulus * 1e-2;

@@ -61,11 +61,18 @@ Preconditioner parse_preconditioner(const std::string& name) {
                               name + "'");
 }
 
-std::unique_ptr<ContactSolver> make_solver(const std::string& name, const Kernel& kernel,
-                                           SolverOptions options) {
-  if (name == "cg") return std::make_unique<ConjugateGradientSolver>(kernel, options);
-  if (name == "active-set") return std::make_unique<ActiveSetSolver>(kernel, options);
+SolverKind parse_solver(const std::string& name) {
+  if (name == "cg") return SolverKind::cg;
+  if (name == "active-set") return SolverKind::active_set;
   throw std::invalid_argument("solver must be 'cg' or 'active-set', got '" + name + "'");
+}
+
+std::unique_ptr<ContactSolver> make_solver(SolverKind kind, const Kernel& kernel,
+                                           SolverOptions options) {
+  if (kind == SolverKind::active_set) {
+    return std::make_unique<ActiveSetSolver>(kernel, options);
+  }
+  return std::make_unique<ConjugateGradientSolver>(kernel, options);
 }
 
 }  // namespace viscorough

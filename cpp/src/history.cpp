@@ -139,16 +139,19 @@ void FullSumHistory::commit(const Vector& pressure) {
   previous_pressure_ = pressure;
 }
 
-std::unique_ptr<History> make_history(const std::string& kind, const Material& material,
+HistoryKind parse_history(const std::string& name) {
+  if (name == "recursive") return HistoryKind::recursive;
+  if (name == "full-sum") return HistoryKind::full_sum;
+  throw std::invalid_argument("history must be 'recursive' or 'full-sum', got '" +
+                              name + "'");
+}
+
+std::unique_ptr<History> make_history(HistoryKind kind, const Material& material,
                                       Eigen::Index size, Scheme scheme) {
-  if (kind == "recursive") {
-    return std::make_unique<RecursiveHistory>(material, size, scheme);
-  }
-  if (kind == "full-sum") {
+  if (kind == HistoryKind::full_sum) {
     return std::make_unique<FullSumHistory>(material, size, scheme);
   }
-  throw std::invalid_argument("history must be 'recursive' or 'full-sum', got '" + kind +
-                              "'");
+  return std::make_unique<RecursiveHistory>(material, size, scheme);
 }
 
 }  // namespace viscorough

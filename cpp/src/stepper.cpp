@@ -71,14 +71,14 @@ StepRecord Stepper::step(double time, Control control, double value) {
   const Vector last_pressure = solution_.pressure;
   const std::size_t period = options_.warm_start_period;
   if (period > 0 && (steps_taken_ >= period + 1 || (seeded_ && steps_taken_ >= 1))) {
-    // The previous cycle's increment at this phase (a = steps_taken_).
-    const long long a = static_cast<long long>(steps_taken_);
+    // The previous cycle's increment at this phase (step index alpha).
+    const long long alpha = static_cast<long long>(steps_taken_);
     const long long n_steps = static_cast<long long>(period);
-    const Vector& same_phase = recent_pressure(a - n_steps);
-    const Vector& before_same_phase = recent_pressure(a - n_steps - 1);
+    const Vector& same_phase = recent_pressure(alpha - n_steps);
+    const Vector& before_same_phase = recent_pressure(alpha - n_steps - 1);
     // Off the previous cycle's contact set the guess is zero, not the round-off
-    // of p^(a-1) - p^(a-n-1): a tiny positive p where the body has just lifted
-    // off puts that point's whole gap into the residual.
+    // of p^(alpha-1) - p^(alpha-n-1): a tiny positive p where the body has just
+    // lifted off puts that point's whole gap into the residual.
     solution_.pressure =
         (same_phase.array() > 0.0)
             .select((last_pressure + (same_phase - before_same_phase)).cwiseMax(0.0), 0.0);
@@ -100,8 +100,9 @@ StepRecord Stepper::step(double time, Control control, double value) {
   record.time = time;
   record.mean_gap = solution_.mean_gap;
   record.load = solution_.load;
-  const double a = kernel_.element_width();
-  record.contact_area = a * static_cast<double>((solution_.pressure.array() > 0.0).count());
+  const double element_width = kernel_.element_width();
+  record.contact_area =
+      element_width * static_cast<double>((solution_.pressure.array() > 0.0).count());
   record.iterations = solution_.iterations;
   record.residual = solution_.residual;
   return record;
@@ -142,8 +143,8 @@ void Stepper::seed_warm_start(const std::vector<Vector>& cycle) {
   if (steps_taken_ != 0) {
     throw std::invalid_argument("seed_warm_start: call it before the first step");
   }
-  // Phase j of the seed plays step j - n, so that step a finds the phases a
-  // and a - 1 where the previous cycle would be.
+  // Phase j of the seed plays step j - n, so that step alpha finds the phases
+  // alpha and alpha - 1 where the previous cycle would be.
   const long long n_steps = static_cast<long long>(period);
   for (long long j = 0; j <= n_steps; ++j) {
     const long long slots = n_steps + 1;

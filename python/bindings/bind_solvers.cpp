@@ -48,7 +48,7 @@ void bind_solvers(py::module_& module) {
          Control control, double value, const std::string& solver_name,
          const SolverOptions& options, const Vector& initial_pressure) {
         Kernel kernel(static_cast<std::size_t>(heights.size()), length, poisson_ratio);
-        auto solver = make_solver(solver_name, kernel, options);
+        auto solver = make_solver(parse_solver(solver_name), kernel, options);
         ContactSolution solution;
         solution.pressure = initial_pressure.size() == heights.size()
                                 ? initial_pressure

@@ -40,8 +40,8 @@ void bind_stepper(py::module_& module) {
                        std::size_t warm_start_period) {
              StepperOptions options;
              options.scheme = parse_scheme(scheme);
-             options.solver = solver;
-             options.history = history;
+             options.solver = parse_solver(solver);
+             options.history = parse_history(history);
              options.solver_options = solver_options;
              options.warm_start_period = warm_start_period;
              return std::make_unique<Stepper>(heights, length, material, options);

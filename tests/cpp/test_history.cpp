@@ -190,8 +190,10 @@ INSTANTIATE_TEST_SUITE_P(
 std::vector<std::unique_ptr<History>> both_histories(const Material& material,
                                                      Scheme scheme) {
   std::vector<std::unique_ptr<History>> histories;
-  histories.push_back(viscorough::make_history("recursive", material, kSize, scheme));
-  histories.push_back(viscorough::make_history("full-sum", material, kSize, scheme));
+  histories.push_back(viscorough::make_history(viscorough::HistoryKind::recursive,
+                                               material, kSize, scheme));
+  histories.push_back(viscorough::make_history(viscorough::HistoryKind::full_sum,
+                                               material, kSize, scheme));
   return histories;
 }
 
@@ -406,16 +408,17 @@ TEST(History, ConvergenceOrderOfBothSchemes) {
 
 TEST(History, FactoryAndSchemeNames) {
   const Material material = material_with_terms(1);
-  EXPECT_NE(
-      dynamic_cast<RecursiveHistory*>(
-          viscorough::make_history("recursive", material, kSize, Scheme::paper).get()),
-      nullptr);
-  EXPECT_NE(
-      dynamic_cast<FullSumHistory*>(
-          viscorough::make_history("full-sum", material, kSize, Scheme::paper).get()),
-      nullptr);
-  EXPECT_THROW(viscorough::make_history("prony", material, kSize, Scheme::paper),
-               std::invalid_argument);
+  EXPECT_NE(dynamic_cast<RecursiveHistory*>(
+                viscorough::make_history(viscorough::HistoryKind::recursive, material,
+                                         kSize, Scheme::paper)
+                    .get()),
+            nullptr);
+  EXPECT_NE(dynamic_cast<FullSumHistory*>(
+                viscorough::make_history(viscorough::HistoryKind::full_sum, material,
+                                         kSize, Scheme::paper)
+                    .get()),
+            nullptr);
+  EXPECT_THROW(viscorough::parse_history("prony"), std::invalid_argument);
   EXPECT_EQ(viscorough::parse_scheme("paper"), Scheme::paper);
   EXPECT_EQ(viscorough::parse_scheme("linear"), Scheme::linear);
   EXPECT_THROW(viscorough::parse_scheme("implicit"), std::invalid_argument);

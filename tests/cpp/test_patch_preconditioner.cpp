@@ -69,7 +69,8 @@ TEST(PatchPreconditioner, LocalSolvesEqualEachPatchsOwnDenseSolve) {
   for (const Patch& patch : patches) {
     for (Eigen::Index k = 0; k < patch.length; ++k) free[(patch.start + k) % n] = 1;
   }
-  ASSERT_TRUE(preconditioner.update(free, compliance));
+  preconditioner.update(free, compliance);
+  ASSERT_EQ(preconditioner.rebuilds(), 1u);
   ASSERT_EQ(preconditioner.patch_count(), patches.size());
   std::mt19937 random(5);
   std::normal_distribution<double> normal;
@@ -105,8 +106,10 @@ TEST(PatchPreconditioner, IsSymmetricPositiveDefiniteOnTheFreeSet) {
     std::vector<char> free(n, 0);
     for (std::size_t i = 0; i < n; ++i) free[i] = (random() % 3 == 0) ? 1 : 0;
     for (std::size_t i = 100; i < 140; ++i) free[i] = 1;  // one long patch
-    ASSERT_TRUE(preconditioner.update(free, 1e-6));
-    EXPECT_FALSE(preconditioner.update(free, 1e-6));  // unchanged: no rebuild
+    preconditioner.update(free, 1e-6);
+    ASSERT_EQ(preconditioner.rebuilds(), 1u);
+    preconditioner.update(free, 1e-6);
+    EXPECT_EQ(preconditioner.rebuilds(), 1u);  // unchanged: no rebuild
     std::normal_distribution<double> normal;
     Vector x(n), y(n), mx(n), my(n);
     for (int trial = 0; trial < 6; ++trial) {
@@ -114,7 +117,8 @@ TEST(PatchPreconditioner, IsSymmetricPositiveDefiniteOnTheFreeSet) {
         // The long patch grows by one point at each end: the same patches,
         // so the coarse factor of the old ends is kept; M must stay SPD.
         free[99] = free[140] = 1;
-        ASSERT_TRUE(preconditioner.update(free, 1e-6));
+        preconditioner.update(free, 1e-6);
+        ASSERT_EQ(preconditioner.rebuilds(), 2u);
       }
       for (std::size_t i = 0; i < n; ++i) {
         x[i] = free[i] ? normal(random) : 0.0;

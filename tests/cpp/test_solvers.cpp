@@ -60,7 +60,8 @@ class SolverTest : public ::testing::TestWithParam<std::string> {};
 TEST_P(SolverTest, WestergaardUnderMeanGapControl) {
   for (std::size_t size : {256, 1024}) {
     const Kernel kernel(size, kLength, kPoisson);
-    auto solver = viscorough::make_solver(GetParam(), kernel, tight_options());
+    auto solver = viscorough::make_solver(viscorough::parse_solver(GetParam()), kernel,
+                                          tight_options());
     const Vector heights =
         viscorough_test::sinusoid(static_cast<Eigen::Index>(size), kAmplitude);
     double worst_load = 0.0, worst_width = 0.0;
@@ -93,7 +94,8 @@ TEST_P(SolverTest, WestergaardUnderMeanGapControl) {
 // No contact: s above the highest point gives p = 0 and g = s - h.
 TEST_P(SolverTest, NoContactAboveTheHighestPoint) {
   const Kernel kernel(64, kLength, kPoisson);
-  auto solver = viscorough::make_solver(GetParam(), kernel, tight_options());
+  auto solver = viscorough::make_solver(viscorough::parse_solver(GetParam()), kernel,
+                                        tight_options());
   const Vector heights = viscorough_test::rough_profile(64, 5u, 1, 8, 0.7) * 1.0e-6;
   const double separation = 1.001 * heights.maxCoeff();
   ContactSolution solution = solve(*solver, heights, Control::mean_gap, separation);
@@ -112,7 +114,8 @@ TEST_P(SolverTest, SolutionSatisfiesComplementarity) {
   const Eigen::Index n = 256;
   const Kernel kernel(static_cast<std::size_t>(n), kLength, kPoisson);
   const SolverOptions options = tight_options();
-  auto solver = viscorough::make_solver(GetParam(), kernel, options);
+  auto solver =
+      viscorough::make_solver(viscorough::parse_solver(GetParam()), kernel, options);
   const Vector heights = viscorough_test::rough_profile(n, 42u, 2, 32, 0.6) * 1.0e-6;
   double mean_gap_load = 0.0;
   for (Control control : {Control::mean_gap, Control::load}) {
@@ -178,7 +181,8 @@ TEST_P(SolverTest, IterationCapRaisesConvergenceError) {
   const Kernel kernel(static_cast<std::size_t>(n), kLength, kPoisson);
   SolverOptions options = tight_options();
   options.max_iterations = 1;
-  auto solver = viscorough::make_solver(GetParam(), kernel, options);
+  auto solver =
+      viscorough::make_solver(viscorough::parse_solver(GetParam()), kernel, options);
   const Vector heights = viscorough_test::rough_profile(n, 42u, 2, 16, 0.6) * 1.0e-6;
   ContactSolution solution;
   solution.pressure = Vector::Zero(n);
@@ -198,15 +202,17 @@ TEST_P(SolverTest, InvalidOptionsThrow) {
   for (double tolerance : {0.0, -1e-6, std::nan("")}) {
     SolverOptions options;
     options.tolerance = tolerance;
-    EXPECT_THROW(viscorough::make_solver(GetParam(), kernel, options),
-                 std::invalid_argument)
+    EXPECT_THROW(
+        viscorough::make_solver(viscorough::parse_solver(GetParam()), kernel, options),
+        std::invalid_argument)
         << "tolerance " << tolerance;
   }
   for (int cap : {0, -3}) {
     SolverOptions options;
     options.max_iterations = cap;
-    EXPECT_THROW(viscorough::make_solver(GetParam(), kernel, options),
-                 std::invalid_argument)
+    EXPECT_THROW(
+        viscorough::make_solver(viscorough::parse_solver(GetParam()), kernel, options),
+        std::invalid_argument)
         << "max_iterations " << cap;
   }
 }
@@ -221,7 +227,8 @@ INSTANTIATE_TEST_SUITE_P(BothSolvers, SolverTest, ::testing::Values("cg", "activ
 void check_westergaard_under_load_control(const std::string& name) {
   for (std::size_t size : {256, 1024}) {
     const Kernel kernel(size, kLength, kPoisson);
-    auto solver = viscorough::make_solver(name, kernel, tight_options());
+    auto solver = viscorough::make_solver(viscorough::parse_solver(name), kernel,
+                                          tight_options());
     const Vector heights =
         viscorough_test::sinusoid(static_cast<Eigen::Index>(size), kAmplitude);
     double worst_gap = 0.0;
@@ -315,9 +322,7 @@ TEST(ContactSolver, ResidualOfANonFiniteSolutionIsNotZero) {
 }
 
 TEST(Solvers, UnknownSolverNameThrows) {
-  const Kernel kernel(64, kLength, kPoisson);
-  EXPECT_THROW(viscorough::make_solver("newton", kernel, SolverOptions{}),
-               std::invalid_argument);
+  EXPECT_THROW(viscorough::parse_solver("newton"), std::invalid_argument);
 }
 
 }  // namespace

@@ -36,7 +36,7 @@ constexpr double kPoisson = 0.5;
 StepperOptions options_with(Scheme scheme, const std::string& history = "recursive") {
   StepperOptions options;
   options.scheme = scheme;
-  options.history = history;
+  options.history = viscorough::parse_history(history);
   options.solver_options.tolerance = 1e-12;
   return options;
 }
@@ -471,9 +471,10 @@ TEST(Stepper, TimesThatDoNotIncreaseThrow) {
                std::invalid_argument);
   EXPECT_THROW(viscorough::parse_start("warm"), std::invalid_argument);
   EXPECT_EQ(viscorough::parse_start("relaxed"), Start::relaxed);
-  StepperOptions bad = options_with(Scheme::linear);
-  bad.solver = "newton";
-  EXPECT_THROW(Stepper(heights, kLength, material, bad), std::invalid_argument);
+  // The solver and history are enums in StepperOptions: a bad name fails where
+  // the string is parsed.
+  EXPECT_THROW(viscorough::parse_solver("newton"), std::invalid_argument);
+  EXPECT_THROW(viscorough::parse_history("prony"), std::invalid_argument);
 }
 
 }  // namespace

@@ -86,10 +86,11 @@ class ContactSolver {
 };
 
 /// Constrained conjugate gradient with FFT products, warm-started: the fast
-/// default. Mean-gap control: preconditioned projected CG on the free set
-/// {p > 0 or g < 0}, preconditioner per SolverOptions (after Vollebregt,
-/// J. Comput. Phys. 2014, doi:10.1016/j.jcp.2014.01.028: FFT inverse kernel and
-/// a coarse space). Load control: Polonsky & Keer (Wear 231, 1999).
+/// default. Separation control: MPRGP (Dostal & Schoeberl 2005), a
+/// preconditioned CG on the face {p > 0} with expansion and proportioning
+/// steps, preconditioner per SolverOptions (after Vollebregt, J. Comput. Phys.
+/// 2014, doi:10.1016/j.jcp.2014.01.028: FFT inverse kernel and a coarse
+/// space). Load control: Polonsky & Keer (Wear 231, 1999).
 class ConjugateGradientSolver final : public ContactSolver {
  public:
   ConjugateGradientSolver(const Kernel& kernel, SolverOptions options);
@@ -97,10 +98,38 @@ class ConjugateGradientSolver final : public ContactSolver {
              ContactSolution& solution) override;
 
  private:
-  void solve_mean_gap(const Vector& heights, double compliance, double mean_gap,
-                      ContactSolution& solution);
+  /// Which search direction the next MPRGP iteration needs.
+  enum class Direction {
+    current,    ///< the one just built (nothing to do)
+    restart,    ///< the face changed: preconditioned free gradient
+    conjugate,  ///< same face: conjugate to the last direction
+  };
+  // Gamma of MPRGP: proportioning when ||chopped|| > Gamma ||free gradient||
+  // (Gamma = 0.5 and 2 measured no better than 1 on the paper's base case).
+  static constexpr double kProportioningRatio = 1.0;
+
+  void solve_separation(const Vector& heights, double compliance, double separation,
+                        ContactSolution& solution);
   void solve_load(const Vector& heights, double compliance, double load,
                   ContactSolution& solution);
+  /// gap = s - h + c G p, by FFT.
+  void exact_gap(const Vector& heights, double compliance, double separation,
+                 ContactSolution& solution);
+  /// Marks the face {p > 0} in free_, puts the gap there into free_gradient_
+  /// and its squared norm into free_norm2; returns the squared norm of the
+  /// chopped gradient (g < 0 off the face).
+  double split_gradient(const ContactSolution& solution, double& free_norm2);
+  /// preconditioned_ = M free_gradient_ on the face, 0 off it. same_face: the
+  /// free set is known unchanged, so the preconditioner stands.
+  void precondition(bool same_face, double compliance);
+  void build_direction(Direction pending, double compliance, double last_curvature);
+  /// response_ = c G direction_; returns direction_' response_.
+  double apply_operator(double compliance);
+  void proportioning_step(double compliance, double chopped_norm2,
+                          ContactSolution& solution);
+  /// The CG step along direction_ if it stays in the face (returns true),
+  /// else the projected expansion step (returns false; the gap is stale).
+  bool cg_step(double curvature, ContactSolution& solution);
 
   PatchPreconditioner patch_preconditioner_;
   std::vector<double> inverse_coefficients_;  // 1/G_k, k = 0..N/2 (k = 0: 1/G_1)
@@ -109,7 +138,7 @@ class ConjugateGradientSolver final : public ContactSolver {
   // The gap is updated as g -= step K d; recompute it exactly this often so
   // that round-off cannot build up.
   int exact_gap_interval_ = 32;
-  Vector direction_, response_, displacement_, residual_, preconditioned_;
+  Vector direction_, response_, displacement_, free_gradient_, preconditioned_;
 };
 
 /// The paper's appendix: dense Cholesky on the contact set, set updated (drop
@@ -121,8 +150,15 @@ class ActiveSetSolver final : public ContactSolver {
              ContactSolution& solution) override;
 };
 
+/// The solver of the step problems.
+enum class SolverKind {
+  cg,          ///< ConjugateGradientSolver ("cg")
+  active_set,  ///< ActiveSetSolver ("active-set")
+};
 /// "cg" or "active-set".
-std::unique_ptr<ContactSolver> make_solver(const std::string& name, const Kernel& kernel,
+SolverKind parse_solver(const std::string& name);
+
+std::unique_ptr<ContactSolver> make_solver(SolverKind kind, const Kernel& kernel,
                                            SolverOptions options);
 
 }  // namespace viscorough

@@ -96,8 +96,15 @@ class FullSumHistory final : public History {
   double pending_time_ = 0.0, pending_step_ = 0.0;
 };
 
+/// How the hereditary integral is evaluated.
+enum class HistoryKind {
+  recursive,  ///< RecursiveHistory ("recursive")
+  full_sum,   ///< FullSumHistory ("full-sum")
+};
 /// "recursive" or "full-sum".
-std::unique_ptr<History> make_history(const std::string& kind, const Material& material,
+HistoryKind parse_history(const std::string& name);
+
+std::unique_ptr<History> make_history(HistoryKind kind, const Material& material,
                                       Eigen::Index size, Scheme scheme);
 
 }  // namespace viscorough

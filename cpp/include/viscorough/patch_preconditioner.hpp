@@ -36,12 +36,20 @@ class PatchPreconditioner {
   // local solve costs 2 L^2 per iteration and no factorisation (one shared
   // factor). On the paper's study 256 measured best: a case at H = 0.9 took
   // 10.1 s against 13.1 s at 128 and 10.0 s at 512; H = 0.6 equal.
+  // max_coarse_size: beyond this many patches there is no coarse space. The
+  // coarse matrix costs O(patches^2) block sums to assemble and patches^3 / 3
+  // flops to factor: at 1024 patches that is 3.6e8 flops, about the cost of
+  // 30 CG iterations at N = 2^20 (about 2^20 / 1024 points per patch with the
+  // paper's statistics); more would outweigh the iterations it saves.
   explicit PatchPreconditioner(const Kernel& kernel, Eigen::Index max_local_size = 256,
                                std::size_t max_coarse_size = 1024);
 
-  /// Rebuild for this free set and compliance if either changed. Returns true
-  /// when the operator changed (conjugate directions must restart).
-  bool update(const std::vector<char>& free, double compliance);
+  /// Rebuild for this free set and compliance if either changed.
+  void update(const std::vector<char>& free, double compliance);
+
+  /// How many times update() found a new free set or compliance (and so
+  /// rebuilt); the CG restarts its directions after every update anyway.
+  std::size_t rebuilds() const { return rebuilds_; }
 
   /// out = M in; `in` is zero outside the free set, so is `out`.
   void apply(const Vector& in, Vector& out);
@@ -67,6 +75,7 @@ class PatchPreconditioner {
   Eigen::LLT<Eigen::MatrixXd> coarse_;
   std::vector<Patch> factored_patches_;  // the patches coarse_ was built for
   bool coarse_ok_ = false;
+  std::size_t rebuilds_ = 0;
   bool any_long_ = false;
   std::vector<long double> double_prefix_;  // D(k) = sum_{m<k} sum_{l<m} g(l)
   Eigen::Index prefix_offset_ = 0;

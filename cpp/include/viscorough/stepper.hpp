@@ -20,14 +20,15 @@ Start parse_start(const std::string& name);
 
 struct StepperOptions {
   Scheme scheme = Scheme::linear;
-  std::string solver = "cg";             ///< "cg" or "active-set"
-  std::string history = "recursive";     ///< "recursive" or "full-sum"
+  SolverKind solver = SolverKind::cg;
+  HistoryKind history = HistoryKind::recursive;
   SolverOptions solver_options;
   std::vector<double> boundary_factor;   ///< S(q_k), k = 0..N/2; empty: half-plane
   /// Steps per period when the steps sample a periodic law uniformly (0: not
-  /// periodic). Then, from the second cycle on, each step is warm-started from
-  /// the previous cycle: p^(a-1) + (p^(a-n) - p^(a-n-1)), exact in the steady
-  /// state, instead of the linear extrapolation in time. Costs n + 1 fields.
+  /// periodic). Then, from the second cycle on, each step alpha is warm-started
+  /// from the previous cycle: p^(alpha-1) + (p^(alpha-n) - p^(alpha-n-1)), exact
+  /// in the steady state, instead of the linear extrapolation in time. Costs
+  /// n + 1 fields.
   std::size_t warm_start_period = 0;
 };
 
