@@ -6,6 +6,19 @@ Indentation of Viscoelastic Solids", Tribology Letters (2022).
 
 from importlib.metadata import PackageNotFoundError, version as _version
 
+try:
+    from . import _core  # noqa: F401 - the compiled core; every module below needs it
+except ImportError as _error:  # a source tree, or a build for another Python
+    raise ImportError(
+        f"viscorough's compiled module viscorough._core cannot be imported "
+        f"({_error}). It is built when the package is installed: from the "
+        "project's folder run `python3 -m pip install .` (or `pip install -e .` "
+        "to develop), with a C++17 compiler, CMake, FFTW and Eigen present (on "
+        "Debian: apt-get install build-essential cmake libfftw3-dev "
+        "libeigen3-dev); then import viscorough from outside python/, not from "
+        "the source folder itself."
+    ) from _error
+
 from .dimensionless import DimensionlessResult, dimensionless
 from .laws import LoadHistory, SeparationHistory, SinusoidalSeparation
 from .material import Material
