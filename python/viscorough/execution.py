@@ -15,6 +15,14 @@ in, or ``scheduler="tcp://host:port"``); or this process (``serial=True``:
 debugging, profiling, tests). Results come back to this process, which alone
 writes the store, case by case as they finish (:mod:`viscorough.store`).
 
+Before any case starts, the memory a case needs is estimated from its grid
+(:func:`case_memory`) and a study that cannot fit is refused
+(:class:`ExecutionError`): against the memory available here, times the local
+workers, or against the Dask workers' memory limits. Pool workers end when the
+process that started them dies (even by ``kill -9``), and with them the pool's
+forkserver and resource tracker. A worker that dies (the out-of-memory killer,
+a signal) ends the run with an ExecutionError; the cases stored are kept.
+
 Similar cases (``similarity=True``, the default): cases with the same
 :meth:`Study.similarity_key` pose the same dimensionless problem (h_rms and
 m2 only rescale the profile), so one of each group is computed and the others
@@ -26,24 +34,28 @@ member already in the store (a resumed run) is copied from the store.
 from __future__ import annotations
 
 import dataclasses
+import math
 import multiprocessing
 import os
+import signal
 import sys
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
 from .laws import SinusoidalSeparation
-from .search import find_peak
+from .search import coarse_grid, find_peak
 from .simulate import simulate
 from .study import Study
 
 __all__ = ["CaseResult", "CaseFailure", "StudyFailures", "ExecutionError", "run_case",
-           "run_study", "default_workers"]
+           "run_study", "default_workers", "case_memory"]
 
 
 @dataclass
@@ -167,6 +179,179 @@ def default_workers() -> int:
 
 
 # ----------------------------------------------------------------------------
+# Memory: a study too large is refused before anything starts.
+
+# Peak memory of one case, in 8-byte numbers per grid point, for n steps per
+# cycle, M Prony terms (M + 1 internal variables per point, the last pressure
+# included) and S Omega values evaluated:
+#
+#     A + B (n + 1) + C (M + 1) + D S (n + 1 + M + 1)
+#
+# D S (...): the steady State run_case keeps for every Omega it evaluates (the
+# pressures of its last cycle, n + 1 rows, and the internal variables) to start
+# the next Omega from; B (n + 1): the stepper's warm-start ring of the last
+# cycle's pressures and its copies out to Python; C (M + 1): the stepper's
+# internal variables and their copies; A: every other per-point array (heights,
+# pressure, gap, displacement, the CG and FFT work arrays, the profile).
+# Measured: peak RSS of run_case in a fresh process (VmHWM less the VmRSS after a
+# warm-up case), at N = 8192 and 32768 points, the difference over the
+# difference of N; tiny_study's settings (the search off, but in the last):
+#     n = 16, M = 1, S = 1:  106 numbers per point   n = 64, M = 1, S = 1:  257
+#     n = 16, M = 1, S = 3:  157                     n = 16, M = 8, S = 1:  131
+#     n = 32, M = 1, S = 3:  242                     n = 32, M = 1, S = 7:  384
+# Least squares gives A = 55, B = 2.0, C = 1.6, D = 1.08; the values below are
+# rounded up and lie 0 to 8 % above every measurement. A worker's own memory
+# besides (about 11 MB not shared with the forkserver, measured) is left out.
+_NUMBERS_PER_POINT = 56  # A
+_PER_STEP = 2.0  # B
+_PER_INTERNAL_VARIABLE = 2.0  # C
+_PER_KEPT_STATE = 1.1  # D
+
+
+def case_memory(study: Study) -> Tuple[int, int]:
+    """(bytes, grid points): the peak memory one case of `study` takes, and its
+    grid size N (the model and its measurements are above; within 8 %).
+
+    S counts only the Omega values every case evaluates, the study's omega list
+    and the search's coarse grid: each further evaluation of the search adds
+    about 8.8 (n + M + 2) N bytes, so a case may need more than this.
+    """
+    points = study.profile.grid_points
+    if points is None:  # a profile file: its own length
+        points = study.make_profile(0, 0).size
+    steps = study.solver.steps_per_cycle
+    internal = len(study.material.build().creep_coefficients) + 1
+    evaluated = len(study.omega)
+    if study.search.enabled:
+        # Every coarse point is evaluated but those within a quarter step of a
+        # known Omega; the points being a step apart, one known Omega stands in
+        # for one coarse point at most.
+        grid = coarse_grid(study.search.omega_min, study.search.omega_max,
+                           study.search.points_per_decade)
+        evaluated = max(evaluated, grid.size)
+    per_point = (_NUMBERS_PER_POINT + _PER_STEP * (steps + 1)
+                 + _PER_INTERNAL_VARIABLE * internal
+                 + _PER_KEPT_STATE * evaluated * (steps + 1 + internal))
+    return int(math.ceil(8 * per_point * points)), int(points)
+
+
+def _available_memory() -> Optional[Tuple[int, str]]:
+    """(bytes, where from) that this machine can still give, or None if unknown:
+    MemAvailable, or less where a cgroup (a container) limits this process."""
+    available = None
+    try:
+        with open("/proc/meminfo") as meminfo:
+            for line in meminfo:
+                if line.startswith("MemAvailable:"):
+                    available = (int(line.split()[1]) * 1024, "MemAvailable")
+    except (OSError, ValueError, IndexError):
+        pass
+    if available is None:
+        try:
+            available = (os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"),
+                         "free pages")
+        except (AttributeError, OSError, ValueError):
+            return None  # pragma: no cover - neither Linux nor a sysconf of it
+    limited = _cgroup_memory()
+    if limited is not None and limited < available[0]:
+        available = (limited, "the container's memory limit less its use")
+    return available
+
+
+def _cgroup_memory() -> Optional[int]:
+    """What the memory cgroup of this process can still grow by: its limit less
+    its use without the reclaimable file cache (as `docker stats` counts it);
+    None without a limit. cgroup v2, else v1, at the cgroup's mount (a container
+    sees its own cgroup there)."""
+    layouts = (("/sys/fs/cgroup", "memory.max", "memory.current", "inactive_file"),
+               ("/sys/fs/cgroup/memory", "memory.limit_in_bytes",
+                "memory.usage_in_bytes", "total_inactive_file"))
+    for folder, limit_file, usage_file, cache_key in layouts:
+        try:
+            with open(os.path.join(folder, limit_file)) as handle:
+                limit_text = handle.read().strip()
+            with open(os.path.join(folder, usage_file)) as handle:
+                usage = int(handle.read())
+        except (OSError, ValueError):
+            continue
+        if limit_text == "max" or int(limit_text) >= 2**60:  # no limit set
+            return None
+        cache = 0
+        try:
+            with open(os.path.join(folder, "memory.stat")) as handle:
+                for line in handle:
+                    key, _, value = line.partition(" ")
+                    if key == cache_key:
+                        cache = int(value)
+        except (OSError, ValueError):
+            pass
+        return max(0, int(limit_text) - max(0, usage - cache))
+    return None
+
+
+def _size(count: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if count >= scale:
+            return f"{count / scale:.3g} {unit}"
+    return f"{count / 1e3:.3g} kB"
+
+
+def _local_processes(workers: Optional[int], serial: bool, cases: int) -> int:
+    """How many cases run at once here: the pool's workers, or 1 (serial)."""
+    return 1 if serial else min(workers or default_workers(), cases)
+
+
+def _check_local_memory(study: Study, processes: int) -> None:
+    """Refuse (ExecutionError) when `processes` cases at once cannot fit in the
+    memory available here; no check where that is unknown."""
+    available = _available_memory()
+    if available is None:  # pragma: no cover - no way to know it
+        return
+    free, source = available
+    case, points = case_memory(study)
+    if case * processes <= free:
+        return
+    need = (f"one case (a grid of {points} points, {study.solver.steps_per_cycle} "
+            f"steps per cycle) needs about {_size(case)}")
+    if processes > 1:
+        need += f", {_size(case * processes)} for {processes} local workers at once"
+    fits = free // case
+    if processes > 1 and fits >= 1:
+        change = f"run fewer workers (--workers {fits}), or make the grid smaller"
+    else:
+        change = "make the grid smaller"
+    raise ExecutionError(
+        f"not enough memory for this study: {need}, and {_size(free)} is "
+        f"available ({source}); {change} (profile.scales or "
+        "profile.points_per_min_wavelength, or a shorter profile file), or run it "
+        "on a Dask cluster (--scheduler) whose workers have the memory"
+    )
+
+
+def _check_cluster_memory(study: Study, client) -> None:
+    """Refuse (ExecutionError) a study whose case cannot fit in any Dask
+    worker's memory limit. No check where the workers set no limit, or the
+    scheduler does not say: the workers' own nannies then stop what exceeds
+    their limit, and the case fails with Dask's KilledWorker."""
+    try:
+        workers = client.scheduler_info()["workers"].values()
+        limits = [int(worker.get("memory_limit") or 0) for worker in workers]
+    except Exception:  # noqa: BLE001 - the information is optional
+        return
+    if not limits or not all(limits):
+        return
+    case, points = case_memory(study)
+    if case > max(limits):
+        raise ExecutionError(
+            f"not enough memory on the Dask cluster for this study: one case needs "
+            f"about {_size(case)} (a grid of {points} points), and the largest "
+            f"worker memory limit is {_size(max(limits))}; start workers with more "
+            "memory (dask worker --memory-limit), or make the grid smaller "
+            "(profile.scales or profile.points_per_min_wavelength)"
+        )
+
+
+# ----------------------------------------------------------------------------
 # Backends: each yields CaseResult or CaseFailure as cases finish.
 
 Case = Tuple[int, int]
@@ -190,7 +375,11 @@ def _pool(study: Study, cases: List[Case], workers: int) -> Iterator:
         context.set_forkserver_preload([__name__])
     else:  # pragma: no cover - Windows
         context = multiprocessing.get_context("spawn")
-    executor = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    # Only this process holds the write end: the workers see EOF when it dies.
+    lifeline, lifeline_writer = context.Pipe(duplex=False)
+    executor = ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                   initializer=_exit_with_parent,
+                                   initargs=(lifeline,))
     futures = {}
     finished = False
     try:
@@ -207,12 +396,62 @@ def _pool(study: Study, cases: List[Case], workers: int) -> Iterator:
                                       f"{type(error).__name__}: {error}")
             yield outcome
         finished = True
+    except BrokenProcessPool as error:  # from a result, or from submit
+        raise BrokenProcessPool(_dead_workers(executor)) from error
     finally:
-        if not finished:
-            # Interrupted (Ctrl-C, an error while storing): stop the cases in
-            # flight now rather than wait for them; they are recomputed next run.
-            _terminate_workers(executor)
-        executor.shutdown(wait=True, cancel_futures=True)
+        try:
+            if not finished:
+                # Interrupted (Ctrl-C, an error while storing): stop the cases in
+                # flight now rather than wait for them; they are recomputed next run.
+                _terminate_workers(executor)
+            executor.shutdown(wait=True, cancel_futures=True)
+        finally:
+            lifeline_writer.close()
+            lifeline.close()
+
+
+def _exit_with_parent(lifeline) -> None:
+    """Pool initializer: end this worker as soon as the process that started the
+    pool is gone, even killed by SIGKILL, which runs no clean-up of its own.
+
+    Left alone, the workers of a killed run would finish the cases queued to
+    them and then wait for more forever: each holds both ends of the pool's
+    queues. Its forkserver stays up as long as one of them lives (every child
+    holds its "alive" pipe), and the resource tracker as long as either does.
+    A parent-death signal (prctl PR_SET_PDEATHSIG) would not do: a worker's
+    parent is the forkserver, not the run. So each worker watches the run
+    itself, through a pipe whose only write end the run holds: the read
+    returns EOF when the run dies, whatever killed it. The solver releases the
+    GIL, so the watching thread runs even in the middle of a case. Once the
+    workers are gone the forkserver sees EOF on its own pipe and exits, and
+    then the resource tracker.
+    """
+    def watch() -> None:
+        try:
+            lifeline.recv_bytes()  # nothing is ever sent: returns only at EOF
+        except (EOFError, OSError):
+            pass
+        os._exit(1)  # no clean-up: there is nobody left to report to
+
+    threading.Thread(target=watch, name="viscorough-lifeline", daemon=True).start()
+
+
+def _dead_workers(executor: ProcessPoolExecutor) -> str:
+    """How the pool's workers ended ("killed by SIGKILL"), for the message."""
+    endings = set()
+    for process in list((getattr(executor, "_processes", None) or {}).values()):
+        code = process.exitcode
+        # The pool terminates (SIGTERM) the survivors of a broken pool itself.
+        if code is None or code in (0, -signal.SIGTERM):
+            continue
+        if code < 0:
+            try:
+                endings.add(f"killed by {signal.Signals(-code).name}")
+            except ValueError:
+                endings.add(f"killed by signal {-code}")
+        else:
+            endings.add(f"exit status {code}")
+    return ", ".join(sorted(endings)) or "ended abruptly"
 
 
 def _terminate_workers(executor: ProcessPoolExecutor) -> None:
@@ -278,6 +517,12 @@ def run_study(
     similarity: compute one case per group of equal Study.similarity_key and
     store the others as its copies (see the module docstring); False computes
     every case.
+
+    ExecutionError, raised before any case starts: the study does not fit in
+    the memory here (or in any Dask worker's limit; :func:`case_memory`), or no
+    scheduler answers at `scheduler` within Dask's
+    distributed.comm.timeouts.connect. Also raised when a pool worker dies
+    (the out-of-memory killer, a signal); the cases stored are kept.
     """
     from .store import ResultStore
 
@@ -290,6 +535,13 @@ def run_study(
         raise ValueError("workers sets the local pool: not with client, scheduler "
                          "or serial")
 
+    if client is None and scheduler is None and not Path(store).exists():
+        # A new store: every case is to be computed. A study too large is
+        # refused before the store is made, so that a smaller study can use
+        # the same path (the check in _compute covers resumed stores).
+        status = np.zeros((len(study.points()), study.realizations), "i1")
+        compute = len(_plan(study, study.cases(), status, similarity).compute)
+        _check_local_memory(study, _local_processes(workers, serial, compute))
     results = ResultStore.open(store, study, overwrite=overwrite)
     with results.lock():
         pending = results.pending()
@@ -404,43 +656,97 @@ def _compute(study, results, plan, total, workers, scheduler, client, serial,
              progress, bar, failures):
     own_client = None
     if scheduler is not None:
-        from dask.distributed import Client
-
-        own_client = client = Client(scheduler)
-    if client is not None:
-        stream = _dask(study, plan.compute, client)
-        where = f"Dask cluster {client.scheduler.address}"
-    elif serial:
-        stream = _serial(study, plan.compute)
-        where = "this process"
-    else:
-        count = min(workers or default_workers(), len(plan.compute))
-        stream = _pool(study, plan.compute, count)
-        where = f"{count} local worker process(es)"
-    if progress:
-        copied = (f"; {plan.copied} copied from similar cases (the same "
-                  "dimensionless problem)" if plan.copied else "")
-        bar.write(f"{len(plan.compute)} of {total} cases to run on {where}{copied}; "
-                  f"results in {results.path}", file=sys.stderr)
+        own_client = client = _connect(scheduler)
     try:
-        for outcome in stream:
-            members = plan.copies.get((outcome.point, outcome.realization), [])
-            if isinstance(outcome, CaseFailure):
-                # Its copies are marked failed too, so that a rerun retries them.
-                failures.append(outcome)
-                results.write_failure(outcome.point, outcome.realization)
-                for point, realization in members:
-                    failures.append(CaseFailure(
-                        point, realization, "not computed: the similar case it "
-                        f"copies (point {outcome.point}, realization "
-                        f"{outcome.realization}) failed"))
-                    results.write_failure(point, realization)
-                bar.set_postfix(failed=len(failures))
+        if client is not None:
+            _check_cluster_memory(study, client)
+            stream = _dask(study, plan.compute, client)
+            where = f"Dask cluster {client.scheduler.address}"
+        else:
+            count = _local_processes(workers, serial, len(plan.compute))
+            _check_local_memory(study, count)
+            if serial:
+                stream = _serial(study, plan.compute)
+                where = "this process"
             else:
-                results.write(outcome)
-                _write_copies(study, results, outcome, members, failures)
-            bar.update(1 + len(members))
+                stream = _pool(study, plan.compute, count)
+                where = f"{count} local worker process(es)"
+        if progress:
+            copied = (f"; {plan.copied} copied from similar cases (the same "
+                      "dimensionless problem)" if plan.copied else "")
+            bar.write(f"{len(plan.compute)} of {total} cases to run on {where}"
+                      f"{copied}; results in {results.path}", file=sys.stderr)
+        try:
+            _store_outcomes(study, results, plan, stream, bar, failures)
+        except BrokenProcessPool as error:
+            raise _worker_died(study, results, total, count, error) from error
+        finally:
+            stream.close()
     finally:
-        stream.close()
         if own_client is not None:
             own_client.close()
+
+
+def _store_outcomes(study, results, plan, stream, bar, failures) -> None:
+    """Write each outcome of `stream` as it comes, with the copies of its case."""
+    for outcome in stream:
+        members = plan.copies.get((outcome.point, outcome.realization), [])
+        if isinstance(outcome, CaseFailure):
+            # Its copies are marked failed too, so that a rerun retries them.
+            failures.append(outcome)
+            results.write_failure(outcome.point, outcome.realization)
+            for point, realization in members:
+                failures.append(CaseFailure(
+                    point, realization, "not computed: the similar case it "
+                    f"copies (point {outcome.point}, realization "
+                    f"{outcome.realization}) failed"))
+                results.write_failure(point, realization)
+            bar.set_postfix(failed=len(failures))
+        else:
+            results.write(outcome)
+            _write_copies(study, results, outcome, members, failures)
+        bar.update(1 + len(members))
+
+
+def _worker_died(study, results, total, workers, error) -> ExecutionError:
+    """The sentence for a pool broken by the death of a worker."""
+    from .store import STATUS_DONE
+
+    done = int((results.status() == STATUS_DONE).sum())
+    case, _ = case_memory(study)
+    return ExecutionError(
+        f"a worker process died ({error}) while {workers} local worker(s) ran the "
+        f"study: most often the system's out-of-memory killer (see dmesg; one case "
+        f"needs about {_size(case)}: use fewer workers with --workers, or a "
+        "smaller grid), else a signal from outside; the "
+        f"{done} of {total} cases finished are kept in {results.path}, and "
+        "rerunning the same command resumes from them"
+    )
+
+
+def _connect(scheduler: str):
+    """A Client of the Dask scheduler at `scheduler`, or an ExecutionError that
+    says what to check. It waits distributed.comm.timeouts.connect (Dask's
+    configuration; 30 s unless set) for the scheduler to answer."""
+    import asyncio
+
+    import dask
+    from dask.distributed import Client
+    from dask.utils import parse_timedelta
+
+    timeout = parse_timedelta(dask.config.get("distributed.comm.timeouts.connect",
+                                              default="30s"), default="s")
+    try:
+        return Client(scheduler, timeout=timeout)
+    except ValueError as error:  # not an address at all
+        raise ExecutionError(f"--scheduler {scheduler!r} is not a Dask scheduler "
+                             f"address ({error}); give one such as "
+                             "tcp://10.0.0.1:8786") from None
+    except (OSError, asyncio.TimeoutError):
+        raise ExecutionError(
+            f"no Dask scheduler answered at {scheduler} within {timeout:g} s: check "
+            "that a scheduler is running there (dask scheduler), that the address "
+            "and port are the ones it printed, and that this machine can reach it "
+            "(firewall, VPN or SSH tunnel); to wait longer, set "
+            "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT (e.g. 120s)"
+        ) from None
