@@ -15,6 +15,8 @@ ConjugateGradientSolver::ConjugateGradientSolver(const Kernel& kernel,
   displacement_ = Vector::Zero(n);
   free_gradient_ = Vector::Zero(n);
   preconditioned_ = Vector::Zero(n);
+  unshifted_gap_ = Vector::Zero(n);
+  face_weights_ = Vector::Zero(n);
   free_.assign(static_cast<std::size_t>(n), 0);
   inverse_coefficients_ = kernel.inverse_coefficients();
   scaled_inverse_ = inverse_coefficients_;
@@ -163,14 +165,22 @@ void ConjugateGradientSolver::build_direction(Direction pending, double complian
                                               double last_curvature) {
   if (pending == Direction::restart) {
     precondition(false, compliance);
-    direction_ = preconditioned_;
+    next_direction(false, last_curvature);
   } else if (pending == Direction::conjugate) {
-    // The face is unchanged since the last CG step: response_ still holds
-    // K d of the previous direction, and the preconditioner stands.
     precondition(true, compliance);
-    const double conjugation = preconditioned_.dot(response_) / last_curvature;
-    direction_ = preconditioned_ - conjugation * direction_;
+    next_direction(true, last_curvature);
   }
+}
+
+void ConjugateGradientSolver::next_direction(bool conjugate, double last_curvature) {
+  if (!conjugate) {
+    direction_ = preconditioned_;
+    return;
+  }
+  // The face is unchanged since the last CG step: response_ still holds K d of
+  // the previous direction, and the preconditioner stands.
+  const double conjugation = preconditioned_.dot(response_) / last_curvature;
+  direction_ = preconditioned_ - conjugation * direction_;
 }
 
 double ConjugateGradientSolver::apply_operator(double compliance) {
@@ -192,15 +202,18 @@ void ConjugateGradientSolver::proportioning_step(double compliance,
   solution.gap.noalias() -= step * response_;
 }
 
+double ConjugateGradientSolver::feasible_step(const Vector& pressure) const {
+  double longest = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < pressure.size(); ++i) {
+    if (direction_[i] > 0.0) longest = std::min(longest, pressure[i] / direction_[i]);
+  }
+  return longest;
+}
+
 bool ConjugateGradientSolver::cg_step(double curvature, ContactSolution& solution) {
   Vector& p = solution.pressure;
   const double step = solution.gap.dot(direction_) / curvature;
-  double feasible_step = std::numeric_limits<double>::infinity();
-  for (Eigen::Index i = 0; i < p.size(); ++i) {
-    if (direction_[i] > 0.0)
-      feasible_step = std::min(feasible_step, p[i] / direction_[i]);
-  }
-  if (step < feasible_step) {
+  if (step < feasible_step(p)) {
     // Inside the face: every free p stays > 0, so the face and the
     // preconditioner are unchanged, and conjugacy holds.
     p.noalias() -= step * direction_;
@@ -216,96 +229,158 @@ bool ConjugateGradientSolver::cg_step(double curvature, ContactSolution& solutio
   return false;
 }
 
-// Polonsky & Keer (1999): the mean gap is the multiplier of sum p = P/a, minus
-// the mean of (cGp - h) on the contact set.
+// Load control: the same MPRGP on the affine set {p >= 0, a sum p = P}. The
+// separation s is the multiplier of the load constraint. Inside a face the
+// preconditioned gradient is projected onto zero-sum directions in the
+// preconditioner's metric, z = M r - (1'M r / 1'M 1) M 1 (projected
+// preconditioned CG; Gould, Hribar & Nocedal, SIAM J. Sci. Comput. 23, 2001),
+// which also gives s = -1'M r / 1'M 1; CG steps then keep the load exactly.
+// An expansion or proportioning step changes the load and is followed by a
+// rescaling of p to it, as in Polonsky & Keer's iteration (Wear 231, 1999).
 void ConjugateGradientSolver::solve_load(const Vector& heights, double compliance,
                                          double load, ContactSolution& solution) {
   const Eigen::Index n = heights.size();
-  const double element_width = kernel_.element_width();
   Vector& p = solution.pressure;
   Vector& g = solution.gap;
-  const double target_sum = load / element_width;
-  const double sum = p.sum();
-  if (sum > 0.0) {
-    p *= target_sum / sum;
-  } else {
-    p.setConstant(target_sum / static_cast<double>(n));
+  if (!(load > 0.0)) {
+    // No load: no contact; the body just touches at the highest point.
+    p.setZero();
+    g = -heights;
+    const double separation = -g.minCoeff();
+    g.array() += separation;
+    solution.mean_gap = separation;
+    solution.iterations = 0;
+    solution.residual = 0.0;
+    return;
   }
-  double s = 0.0;
-  auto update_gap = [&]() {
-    kernel_.apply(p, displacement_);
-    g = compliance * displacement_ - heights;
-    double contact_sum = 0.0;
-    Eigen::Index count = 0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (p[i] > 0.0) {
-        contact_sum += g[i];
-        ++count;
-      }
-    }
-    s = count > 0 ? -contact_sum / static_cast<double>(count) : -g.minCoeff();
-    g.array() += s;
-  };
-
-  direction_.setZero();
-  double previous_norm = 1.0;
-  bool conjugate = false;
+  const double target_sum = load / kernel_.element_width();
+  for (std::size_t k = 0; k < scaled_inverse_.size(); ++k) {
+    scaled_inverse_[k] = inverse_coefficients_[k] / compliance;
+  }
+  scale_to_load(target_sum, p);
+  exact_unshifted_gap(heights, compliance, p);
+  double weight_sum = 0.0;  // 1'M 1 on the face
+  bool new_face = true;
+  Direction pending = Direction::restart;
+  double last_curvature = 0.0, separation = 0.0, scaled_residual = 0.0;
   int iteration = 0;
-  double scaled_residual = 0.0;
-  update_gap();
+  int since_exact = 0;
   for (;; ++iteration) {
-    scaled_residual = residual(heights, p, g, s);
-    if (scaled_residual <= options_.tolerance) break;
-    if (iteration >= options_.max_iterations) fail("cg", scaled_residual, iteration);
-    double norm = 0.0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (p[i] > 0.0) norm += g[i] * g[i];
+    if (new_face) weight_sum = build_face_weights(compliance, p);
+    new_face = false;
+    separation = load_multiplier(compliance, weight_sum, solution);
+    double free_norm2 = 0.0;
+    const double chopped_norm2 = gradient_norms(solution, free_norm2);
+    scaled_residual = std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(n));
+    const double scale = gap_scale(heights, separation);
+    if (scale > 0.0) scaled_residual /= scale;
+    if (scaled_residual <= options_.tolerance) {
+      if (since_exact == 0) break;
+      exact_unshifted_gap(heights, compliance, p);  // converged on an update: confirm
+      since_exact = 0;
+      pending = Direction::restart;
+      --iteration;
+      continue;
     }
-    const double beta = conjugate ? norm / previous_norm : 0.0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      direction_[i] = p[i] > 0.0 ? g[i] + beta * direction_[i] : 0.0;
+    if (iteration >= options_.max_iterations || !std::isfinite(scaled_residual)) {
+      fail("cg", scaled_residual, iteration);
     }
-    previous_norm = norm;
-
-    kernel_.apply(direction_, response_);
-    response_ *= compliance;
-    double response_sum = 0.0;
-    Eigen::Index count = 0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (direction_[i] != 0.0) {
-        response_sum += response_[i];
-        ++count;
+    bool projected = false;
+    if (chopped_norm2 > kProportioningRatio * kProportioningRatio * free_norm2) {
+      // Interpenetrating points enter; the load grows, and is scaled back below.
+      proportioning_step(compliance, chopped_norm2, solution);
+      projected = true;
+    } else {
+      // load_multiplier() left the projected preconditioned gradient.
+      next_direction(pending == Direction::conjugate, last_curvature);
+      const double curvature = apply_operator(compliance);
+      if (!(curvature > 0.0)) fail("cg", scaled_residual, iteration);
+      const double step = g.dot(direction_) / curvature;
+      if (step < feasible_step(p)) {
+        // Inside the face; a zero-sum direction keeps the load.
+        p.noalias() -= step * direction_;
+        unshifted_gap_.noalias() -= step * response_;
+        ++since_exact;
+        if (since_exact < exact_gap_interval_) {
+          pending = Direction::conjugate;
+          last_curvature = curvature;
+          continue;
+        }
+      } else {
+        p = (p - step * direction_).cwiseMax(0.0);
+        projected = true;
       }
     }
-    if (count > 0) response_.array() -= response_sum / static_cast<double>(count);
-    double numerator = 0.0, denominator = 0.0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (direction_[i] != 0.0) {
-        numerator += g[i] * direction_[i];
-        denominator += response_[i] * direction_[i];
-      }
+    ++since_exact;
+    if (projected) {
+      scale_to_load(target_sum, p);
+      new_face = true;
     }
-    if (!(denominator > 0.0)) fail("cg", scaled_residual, iteration);
-    const double step = numerator / denominator;
-
-    bool entered = false;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (direction_[i] != 0.0) {
-        p[i] = std::max(p[i] - step * direction_[i], 0.0);
-      } else if (p[i] <= 0.0 && g[i] < 0.0) {
-        // Interpenetrating points enter; conjugacy restarts.
-        p[i] = -step * g[i];
-        entered = true;
-      }
+    if (projected || since_exact >= exact_gap_interval_) {
+      exact_unshifted_gap(heights, compliance, p);
+      since_exact = 0;
     }
-    conjugate = !entered;
-    const double new_sum = p.sum();
-    if (new_sum > 0.0) p *= target_sum / new_sum;
-    update_gap();
+    pending = Direction::restart;
   }
-  solution.mean_gap = s;
+  // Round-off of many zero-sum steps: the load as prescribed, to the last bit.
+  p *= target_sum / p.sum();
+  solution.mean_gap = separation;
   solution.iterations = iteration;
   solution.residual = scaled_residual;
+}
+
+void ConjugateGradientSolver::scale_to_load(double target_sum, Vector& pressure) {
+  const double sum = pressure.sum();
+  if (sum > 0.0) {
+    pressure *= target_sum / sum;
+  } else {
+    pressure.setConstant(target_sum / static_cast<double>(pressure.size()));  // cold
+  }
+}
+
+void ConjugateGradientSolver::exact_unshifted_gap(const Vector& heights,
+                                                  double compliance,
+                                                  const Vector& pressure) {
+  kernel_.apply(pressure, displacement_);
+  unshifted_gap_ = compliance * displacement_ - heights;
+}
+
+double ConjugateGradientSolver::build_face_weights(double compliance,
+                                                   const Vector& pressure) {
+  for (Eigen::Index i = 0; i < pressure.size(); ++i) {
+    free_[i] = pressure[i] > 0.0;
+    free_gradient_[i] = free_[i] ? 1.0 : 0.0;
+  }
+  precondition(false, compliance);
+  face_weights_ = preconditioned_;
+  return face_weights_.sum();
+}
+
+double ConjugateGradientSolver::load_multiplier(double compliance, double weight_sum,
+                                                ContactSolution& solution) {
+  for (Eigen::Index i = 0; i < unshifted_gap_.size(); ++i) {
+    free_gradient_[i] = free_[i] ? unshifted_gap_[i] : 0.0;
+  }
+  precondition(true, compliance);
+  const double separation = -preconditioned_.sum() / weight_sum;
+  preconditioned_.noalias() += separation * face_weights_;
+  solution.gap = unshifted_gap_.array() + separation;
+  return separation;
+}
+
+double ConjugateGradientSolver::gradient_norms(const ContactSolution& solution,
+                                               double& free_norm2) const {
+  const Vector& g = solution.gap;
+  double chopped_norm2 = 0.0;
+  free_norm2 = 0.0;
+  for (Eigen::Index i = 0; i < g.size(); ++i) {
+    if (free_[i]) {
+      free_norm2 += g[i] * g[i];
+    } else if (g[i] < 0.0) {
+      chopped_norm2 += g[i] * g[i];
+    }
+  }
+  return chopped_norm2;
 }
 
 }  // namespace viscorough

@@ -90,7 +90,8 @@ class ContactSolver {
 /// preconditioned CG on the face {p > 0} with expansion and proportioning
 /// steps, preconditioner per SolverOptions (after Vollebregt, J. Comput. Phys.
 /// 2014, doi:10.1016/j.jcp.2014.01.028: FFT inverse kernel and a coarse
-/// space). Load control: Polonsky & Keer (Wear 231, 1999).
+/// space). Load control: the same MPRGP with the load as a linear constraint
+/// (projected preconditioned CG inside a face), the separation its multiplier.
 class ConjugateGradientSolver final : public ContactSolver {
  public:
   ConjugateGradientSolver(const Kernel& kernel, SolverOptions options);
@@ -123,10 +124,28 @@ class ConjugateGradientSolver final : public ContactSolver {
   /// free set is known unchanged, so the preconditioner stands.
   void precondition(bool same_face, double compliance);
   void build_direction(Direction pending, double compliance, double last_curvature);
+  /// direction_ = preconditioned_, made conjugate to the last direction if asked.
+  void next_direction(bool conjugate, double last_curvature);
   /// response_ = c G direction_; returns direction_' response_.
   double apply_operator(double compliance);
   void proportioning_step(double compliance, double chopped_norm2,
                           ContactSolution& solution);
+  /// Load control: pressure scaled to sum target_sum (uniform if it is zero).
+  static void scale_to_load(double target_sum, Vector& pressure);
+  /// unshifted_gap_ = c G p - h, the gap without s.
+  void exact_unshifted_gap(const Vector& heights, double compliance,
+                           const Vector& pressure);
+  /// Marks the face {p > 0} in free_, face_weights_ = M 1 there; returns 1'M 1.
+  double build_face_weights(double compliance, const Vector& pressure);
+  /// The multiplier s = -1'M r / 1'M 1 of the load, r = unshifted_gap_ on the
+  /// face; preconditioned_ = M r + s M 1 (sums to zero), gap = r + s. Returns s.
+  double load_multiplier(double compliance, double weight_sum,
+                         ContactSolution& solution);
+  /// Squared norms of the gap on the face free_ (into free_norm2) and of its
+  /// chopped part off it (returned).
+  double gradient_norms(const ContactSolution& solution, double& free_norm2) const;
+  /// The longest step along -direction_ that keeps `pressure` >= 0.
+  double feasible_step(const Vector& pressure) const;
   /// The CG step along direction_ if it stays in the face (returns true),
   /// else the projected expansion step (returns false; the gap is stale).
   bool cg_step(double curvature, ContactSolution& solution);
@@ -139,6 +158,8 @@ class ConjugateGradientSolver final : public ContactSolver {
   // that round-off cannot build up.
   int exact_gap_interval_ = 32;
   Vector direction_, response_, displacement_, free_gradient_, preconditioned_;
+  // Load control: c G p - h (the gap without s), and M 1 on the face.
+  Vector unshifted_gap_, face_weights_;
 };
 
 /// The paper's appendix: dense Cholesky on the contact set, set updated (drop
