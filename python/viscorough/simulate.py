@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Optional, Sequence, Union
 
 import numpy as np
+from scipy.optimize import brentq
 
 from . import _core
 from .laws import LoadHistory, SeparationHistory, SinusoidalSeparation
@@ -46,6 +47,86 @@ def _check_choice(name: str, value: str, allowed: Sequence[str]) -> None:
 def _check_tolerance(name: str, value: float) -> None:
     if not (np.isfinite(value) and 0 < value < 1):
         raise ValueError(f"{name} must lie in (0, 1), got {value}")
+
+
+# The paper's scheme (gamma_m = 1, DESIGN.md section 3) has a step limit; the
+# linear scheme has none. Hold the mean gap after a jump, full contact: the
+# recursion gives p^a = p^(a-1) - sum_m C_m (1 - d_m) q_m^(a-1) / J(0), d_m =
+# exp(-dt_a / tau_m), q_m^(a-1) the memory. Right after a jump (q_m = p = 1/J(0)
+# for a unit jump) this is the discrete relaxation
+#     p^a = (2 J(0) - J(dt_a)) / J(0)^2,
+# negative exactly when J(dt_a) > 2 J(0), i.e. sum_m C_m (1 - d_m) > J(0). So the
+# limit is necessary on every step that can follow a jump (any step: a law may
+# change between any two knots). It is also sufficient: for one Prony term the
+# memory's factor per step is r_a = d_a - kappa (1 - d_a), kappa = E_inf/E0 - 1,
+# and J(dt_a) <= 2 J(0) is r_a >= -1/kappa; with every factor in [-1/kappa, 1]
+# the relaxation E0 (1 + kappa prod r_a) stays >= 0 on any grid, even or not.
+# For several terms, measured: 4e5 relaxations (1 to 5 terms, E_inf/E0 up to
+# 1e4, tau over six decades, random uneven grids with every step inside the
+# limit) never went negative. Beyond the limit the factor soon drops below -1
+# (dt > 0.223 tau for the paper's solid; 0.118 tau is the limit) and the run
+# diverges: a load of 1e21 N/m instead of the relaxed 94 (issue 10). The limit
+# holds for both histories (recursion = full sum, measured: the same 1e21),
+# under load control too (a hold at 0.30 h_rms crept to 0.93: the contact's
+# non-uniform modes are held, as in relaxation), and from either start; step 0,
+# a jump, has dt = 0 and no limit.
+#
+# The linear scheme (gamma_m = (tau_m/dt)(1 - d_m)) cannot diverge on any grid:
+# for one term its factor r = d - C gamma (1 - d)/c_eff lies in (-1, 1) since
+# 2 C gamma/(1 + d) = C 2 tanh(x/2)/x < C < 1/E0, x = dt/tau (measured for 1 to
+# 5 terms: |p| never above the glassy response E_inf). It is not positivity-
+# preserving: right after a jump, with dt several times tau E0/E_inf, its
+# first step undershoots (for the paper's solid, dt = 0.3 to 9 tau after the
+# virgin start's jump; a ramp followed by a hold for E_inf/E0 above 11); the
+# contact then opens where the pressure would be negative and the undershoot
+# dies by |r| < 1 per step (the issue's hold ends at the elastic value to 1e-10).
+
+
+def _paper_step_limit(material: Material) -> float:
+    """The largest step of scheme="paper": J(dt) = 2 J(0) (inf where E_inf <= 2 E0).
+
+    J rises from J(0) = 1/E_inf to 1/E0, so the limit exists when 1/E0 > 2 J(0).
+    """
+    twice_glassy = 2.0 * float(material.creep(0.0))
+    if not 1.0 / material.E0 > twice_glassy:
+        return np.inf
+    total = sum(material.creep_coefficients)
+    # J(t) >= 1/E0 - total exp(-t / tau_max): at this t J already reaches 2 J(0).
+    upper = max(material.times) * np.log(total / (1.0 / material.E0 - twice_glassy))
+    limit = brentq(lambda t: float(material.creep(t)) - twice_glassy, 0.0, upper,
+                   xtol=1e-15 * upper, rtol=4 * np.finfo(float).eps)
+    while float(material.creep(limit)) > twice_glassy:  # the root's last ulps
+        limit = np.nextafter(limit, 0.0)
+    return float(limit)
+
+
+def _check_paper_steps(material: Material, times: np.ndarray,
+                       period: Optional[float] = None) -> None:
+    """Refuse a time grid with a step over the paper scheme's limit (see above).
+
+    times: the grid, step 0 (a jump) first; period: given for the periodic grid
+    (uniform steps, so its first step stands for all), whose steps_per_cycle the
+    message then says how to raise.
+    """
+    steps = np.diff(times)
+    twice_glassy = 2.0 * float(material.creep(0.0))
+    creep = material.creep(steps)
+    over = np.flatnonzero(creep > twice_glassy)
+    if not over.size:
+        return
+    k = int(over[0]) + 1
+    limit = _paper_step_limit(material)
+    if period is not None:
+        remedy = f"steps_per_cycle >= {int(np.ceil(period / limit))}"
+    else:
+        remedy = f"split step {k} into at least {int(np.ceil(steps[k - 1] / limit))}"
+    raise ValueError(
+        f"scheme='paper': step {k} (t = {times[k]:.6g} s) has dt = {steps[k - 1]:.6g} "
+        f"s, where J(dt) = {creep[k - 1]:.6g} 1/Pa > 2 J(0) = {twice_glassy:.6g} 1/Pa: "
+        "the discrete relaxation turns negative there (it oscillates, and "
+        "diverges at larger steps). Every step needs J(dt) <= 2 J(0), i.e. dt <= "
+        f"{limit:.6g} s for this material: {remedy}, or scheme='linear'"
+    )
 
 
 @dataclass
@@ -103,12 +184,21 @@ class Result:
         for the sinusoid it equals "time" with ds/dt replaced by its central
         difference, i.e. W times sinc(2 pi / steps_per_cycle): -0.16 % at 64
         steps, -0.64 % at 32.
+
+        Resolution: the loads are contact solves to the tolerance tol, so a W
+        with |W| <= (2 tol + n eps) sum |P ds| over the cycle's n terms is 0
+        to what the run resolves, and is reported as 0 (an elastic solid gives
+        exactly 0; see WORK_RESOLUTION). W >= 0 holds in the periodic steady
+        state and over a cycle from the relaxed state (the second law); a
+        negative W beyond the resolution (e.g. the first cycle after a jump) is
+        reported as computed, never clipped.
         """
         _check_choice("quadrature", quadrature, ("time", "separation"))
         works = []
         for part in self.cycle_slices():
             works.append(_cycle_work(self.time[part], self.load[part],
-                                     self.separation[part], self.law, quadrature))
+                                     self.separation[part], self.law, quadrature,
+                                     self.options.get("tol", 0.0)))
         return np.asarray(works)
 
     def last_cycle(self) -> slice:
@@ -332,6 +422,12 @@ def simulate(
     else:
         times = law.default_times()
     keep_fields = _check_keep_fields(keep_fields, steps_per_cycle_used is not None)
+    if scheme == "paper":
+        if steps_per_cycle_used is None:
+            _check_paper_steps(material, times)
+        else:
+            _check_paper_steps(material, law.period / steps_per_cycle_used
+                               * np.arange(2.0), period=law.period)
 
     periodic_warm_start = steps_per_cycle_used is not None and warm_start == "previous-cycle"
     stepper = _core.Stepper(
@@ -378,7 +474,7 @@ def simulate(
         else:
             chunks, completed_cycles, state_changes = _run_to_steady_state(
                 run_chunk, law, dt, n, steady_tol, int(max_cycles), keep_fields,
-                stepper.state if history == "recursive" else None,
+                stepper.state if history == "recursive" else None, tol=tol,
             )
 
     def gather(key):
@@ -425,15 +521,39 @@ def simulate(
     )
 
 
-def _cycle_work(times, load, separation, law, quadrature="time") -> float:
-    """W = closed integral of P d(-s) over the steps of one cycle (both ends)."""
+# W of a cycle is resolved only as well as the contact solves resolve the
+# loads: each is a solve to the tolerance tol, so a cycle integral of terms of
+# total size sum |P ds| carries an error of order tol sum |P ds|. Measured on
+# an elastic solid, where W = 0 exactly: |W| <= 0.94 tol sum |P ds| over 1584
+# cycles (99th percentile 0.73; N = 128 to 2048, H = 0.6 and 0.9, loops
+# s~ = 0.2 +- 0.01 to 1.2 +- 0.9, tol 1e-10 to 1e-4, 16 to 64 steps, both
+# solvers and quadratures); at the default tol 1e-10 that is the -2.9e-16 J/m
+# per cycle of issue 10. Below twice the worst of it (plus the sum's own
+# round-off, n eps for n terms) W cannot be told from 0 and is reported as 0.
+# The paper's loop (s~ = 0.35 +- 0.035, 256 points) has W / sum |P ds| = 6.8e-3
+# at Omega = 0.1, 0.26 at 10, 4.6e-2 at 100 and 6.8e-5 at 1e-3: the study's
+# tol 3e-6 puts the floor at 6e-6, under all of them.
+WORK_RESOLUTION = 2.0
+
+
+def _cycle_work(times, load, separation, law, quadrature="time", tol=0.0) -> float:
+    """W = closed integral of P d(-s) over the steps of one cycle (both ends);
+    0 where |W| is below the resolution the contact tolerance tol gives
+    (WORK_RESOLUTION). A negative W beyond it is returned as it is."""
     if quadrature == "time":
         if not hasattr(law, "rate"):
             raise ValueError("quadrature='time' needs a law with an exact rate "
                              "ds/dt; use quadrature='separation'")
         integrand = -load * law.rate(times)
-        return float(np.sum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(times)))
-    return float(-np.sum(0.5 * (load[1:] + load[:-1]) * np.diff(separation)))
+        terms = 0.5 * (integrand[1:] + integrand[:-1]) * np.diff(times)
+        sizes = 0.5 * (np.abs(integrand[1:]) + np.abs(integrand[:-1])) * np.diff(times)
+    else:
+        terms = -0.5 * (load[1:] + load[:-1]) * np.diff(separation)
+        sizes = 0.5 * (np.abs(load[1:]) + np.abs(load[:-1])) * np.abs(np.diff(separation))
+    work = float(np.sum(terms))
+    resolution = (WORK_RESOLUTION * tol + terms.size * np.finfo(float).eps) * float(
+        np.sum(sizes))
+    return 0.0 if abs(work) <= resolution else work
 
 
 def _drop_fields(record: dict, keep_last: bool) -> None:
@@ -450,19 +570,34 @@ def _steady(works, steady_tol) -> bool:
     the last two changes; about 0.5 at Omega = 46 and 0.05 at 6.8 on the paper's
     base case), so W still moves by change r / (1 - r) after this cycle.
     """
+    return _steady_verdict(works, steady_tol)[0]
+
+
+def _steady_verdict(works, steady_tol) -> tuple:
+    """(_steady's answer, why not: a sentence with the numbers, "" when steady)."""
     if len(works) < 2:
-        return False
+        return False, "W needs two cycles to change"
     change = abs(works[-1] - works[-2])
     if works[-1] == works[-2]:
-        return True
+        return True, ""
+    scale = max(abs(works[-1]), 1e-300)
     if change > steady_tol * abs(works[-1]):
-        return False
+        return False, (f"W changed by {change:.3e} J/m (relative {change / scale:.3e})"
+                       f" in the last cycle, above steady_tol = {steady_tol:g}")
     if len(works) < 3 or works[-2] == works[-3]:
-        return True
+        return True, ""
     ratio = change / abs(works[-2] - works[-3])
+    below = (f"W changed by {change:.3e} J/m (relative {change / scale:.3e}) in the "
+             f"last cycle, below steady_tol = {steady_tol:g}, but its geometric tail ")
     if ratio >= 1.0:
-        return False
-    return change * ratio / (1.0 - ratio) <= steady_tol * abs(works[-1])
+        return False, below + (f"is unbounded: the change grew by r = {ratio:.4g} "
+                               "over the cycle before (r >= 1: not yet decaying)")
+    tail = change * ratio / (1.0 - ratio)
+    if tail <= steady_tol * abs(works[-1]):
+        return True, ""
+    return False, below + (f"is not: changes shrink by r = {ratio:.4g} per cycle, so W "
+                           f"may still move by change r/(1 - r) = {tail:.3e} J/m "
+                           f"(relative {tail / scale:.3e}), above steady_tol")
 
 
 # A cycle whose internal state comes back to where it started, to this
@@ -479,7 +614,7 @@ def _periodic(state_change, steady_tol) -> bool:
 
 
 def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fields,
-                         cycle_state=None):
+                         cycle_state=None, tol=0.0):
     """Cycle after cycle until the steady state: W within steady_tol of its limit
     (:func:`_steady`), or a cycle that brings the internal state back to where it
     started (`cycle_state` reads it; :func:`_periodic`). After a transient that
@@ -524,7 +659,7 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
         separation = np.concatenate([[previous_tail[1]], record["mean_gap"]])
         times = np.concatenate([[cycle_times[0] - dt], cycle_times])
         previous_tail = (load[-1], separation[-1])
-        works.append(_cycle_work(times, load, separation, law))
+        works.append(_cycle_work(times, load, separation, law, tol=tol))
         change = None
         if state is not None:
             new_state = cycle_state()
@@ -538,11 +673,19 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
         if _steady(works, steady_tol) or _periodic(change, steady_tol):
             return chunks, len(works), (np.asarray(state_changes)
                                         if state is not None else None)
+    _, why = _steady_verdict(works, steady_tol)
+    if state is None:
+        state_rule = ("the state rule is off (it needs history='recursive', "
+                      "cycles=None)")
+    else:
+        state_rule = (f"the internal state changed by {state_changes[-1]:.3e} (relative)"
+                      f" over the last cycle, above steady_tol/10 = "
+                      f"{STATE_CHANGE_FRACTION * steady_tol:.3e}")
     error = ConvergenceError(
-        f"no periodic steady state after max_cycles={max_cycles} cycles: W changed "
-        f"by {abs(works[-1] - works[-2]):.3e} J/m (relative "
-        f"{abs(works[-1] - works[-2]) / max(abs(works[-1]), 1e-300):.3e}) in the last "
-        f"cycle, steady_tol={steady_tol}"
+        f"no periodic steady state after max_cycles={max_cycles} cycles: {why}; and "
+        f"{state_rule}. Raise max_cycles (a Prony time tau far above the period "
+        "lets the transient fade only by about exp(-period/tau) per cycle) or "
+        "steady_tol"
     )
     error.residual = abs(works[-1] - works[-2]) / max(abs(works[-1]), 1e-300)
     error.iterations = max_cycles
