@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import hashlib
+import inspect
 import itertools
 import json
 import math
@@ -45,7 +46,8 @@ else:  # pragma: no cover - Python < 3.11
 from .material import Material
 from .profile import Profile
 from .search import METHODS as SEARCH_METHODS
-from .simulate import SCHEMES, SOLVERS, STARTS
+from .search import coarse_grid, find_peak
+from .simulate import SCHEMES, SOLVERS, STARTS, _paper_step_limit
 
 __all__ = [
     "Study",
@@ -69,6 +71,9 @@ PAPER_OMEGA = tuple(sorted(set(
     [float(f"{value:.4g}") for value in np.logspace(-1, 2, 10)] + [6.8]
 )))
 
+# How many grid steps find_peak may extend its bracket below omega_min (as
+# execution.run_case calls it, with the default).
+_SEARCH_EXTEND = inspect.signature(find_peak).parameters["extend"].default
 _GRID_MODES = ("one-at-a-time", "product")
 # Profile keys that only a measured (file) or only a generated profile uses.
 _FILE_KEYS = ("file", "unit", "length", "detrend")
@@ -170,19 +175,25 @@ class MaterialSpec:
     """The solid (SI units).
 
     Either the paper's standard linear solid (E0, E_inf, tau) or a Prony series
-    (E0, creep_coefficients in 1/Pa, times in s; see :class:`viscorough.Material`).
-    tau is also the time unit of the groups Omega = omega tau and t~ = t/tau; for
-    a Prony series it defaults to the first Prony time.
+    (E0, creep_coefficients in 1/Pa, times in s, and no E_inf; see
+    :class:`viscorough.Material`). tau is also the time unit of the groups
+    Omega = omega tau and t~ = t/tau; for a Prony series it defaults to the
+    first Prony time. No modulus or time has a default: the solid is the
+    study's physics. nu defaults to 0.5 (incompressible, as the paper and
+    :class:`viscorough.Material`).
     """
 
-    E0: float = 1e6
-    E_inf: Optional[float] = 1e7
-    tau: Optional[float] = 0.1
+    E0: Optional[float] = None
+    E_inf: Optional[float] = None
+    tau: Optional[float] = None
     nu: float = 0.5
     creep_coefficients: Optional[tuple] = None
     times: Optional[tuple] = None
 
     def __post_init__(self):
+        if self.E0 is None:
+            raise StudyError("missing: the relaxed (rubbery) modulus (Pa)",
+                             "material.E0")
         _frozen_set(self, "E0", _number("material.E0", self.E0, positive=True))
         _frozen_set(self, "nu", _number("material.nu", self.nu))
         prony = self.creep_coefficients is not None or self.times is not None
@@ -206,8 +217,8 @@ class MaterialSpec:
                 _frozen_set(self, "tau", self.times[0])
         else:
             if self.E_inf is None:
-                raise StudyError("missing: give E_inf (Pa), or creep_coefficients "
-                                 "and times", "material.E_inf")
+                raise StudyError("missing: give E_inf (Pa) and tau (s), or "
+                                 "creep_coefficients and times", "material.E_inf")
             _frozen_set(self, "E_inf", _number("material.E_inf", self.E_inf,
                                                positive=True))
             if self.tau is None:
@@ -292,12 +303,19 @@ class ProfileSpec:
 
 @dataclass(frozen=True)
 class LawSpec:
-    """Paper Eq. 12: s~(t~) = s0 - ds sin(Omega t~), in units of h_rms."""
+    """Paper Eq. 12: s~(t~) = s0 - ds sin(Omega t~), in units of h_rms.
 
-    s0: float = 0.35
-    ds: float = 0.035
+    Both are required (the paper's are s0 = 0.35, ds = 0.035).
+    """
+
+    s0: Optional[float] = None
+    ds: Optional[float] = None
 
     def __post_init__(self):
+        for name, what in (("s0", "the mean separation s~0 = s0/h_rms"),
+                           ("ds", "the amplitude ds~ = ds/h_rms")):
+            if getattr(self, name) is None:
+                raise StudyError(f"missing: {what}", f"law.{name}")
         _frozen_set(self, "s0", _number("law.s0", self.s0, positive=True))
         _frozen_set(self, "ds", _number("law.ds", self.ds))
         if not self.s0 - abs(self.ds) > 0:
@@ -422,6 +440,11 @@ class SolverSpec:
                     max_iterations=self.max_iterations)
 
 
+# The paper's solid and law (DESIGN.md section 7): Study's defaults in Python.
+_PAPER_MATERIAL = MaterialSpec(E0=1e6, E_inf=1e7, tau=0.1, nu=0.5)
+_PAPER_LAW = LawSpec(s0=0.35, ds=0.035)
+
+
 @dataclass(frozen=True)
 class Point:
     """One parameter point: h_rms (m), m2, H (NaN for a measured profile)."""
@@ -442,11 +465,14 @@ class Study:
     omega: the Omega = omega tau values at which W~ is stored for every case
     (Fig. 5). realizations and seed: see :data:`SEED_RULE`. name and
     description are labels; they do not count as a change of the study.
+    material and law default to the paper's (DESIGN.md section 7) when a study
+    is built in Python; a study file must give its [material], [profile] and
+    [law] (:meth:`from_toml`).
     """
 
     profile: ProfileSpec
-    material: MaterialSpec = field(default_factory=MaterialSpec)
-    law: LawSpec = field(default_factory=LawSpec)
+    material: MaterialSpec = field(default_factory=lambda: _PAPER_MATERIAL)
+    law: LawSpec = field(default_factory=lambda: _PAPER_LAW)
     omega: tuple = (6.8,)
     realizations: int = 1
     seed: int = 0
@@ -473,6 +499,8 @@ class Study:
         _frozen_set(self, "seed", _integer("seed", self.seed, 0))
         _string("name", self.name)
         _string("description", self.description)
+        if self.solver.scheme == "paper":
+            self._check_paper_steps()
         if self.profile.file is not None:
             if self.realizations != 1:
                 raise StudyError("a profile file is one realization: set "
@@ -481,6 +509,33 @@ class Study:
             if self.grid.hurst:
                 raise StudyError("a measured profile's H cannot be varied",
                                  "grid.hurst")
+
+    def _check_paper_steps(self) -> None:
+        """scheme = "paper" needs J(dt) <= 2 J(0) on every step (the limit and
+        its proof: viscorough.simulate); the largest step is a cycle's at the
+        lowest Omega a case computes: the list's, or the search's reach."""
+        material = self.material.build()
+        twice_glassy = 2.0 * float(material.creep(0.0))
+        lowest, which = min(self.omega), "the lowest of frequencies.omega"
+        if self.search.enabled:
+            grid = coarse_grid(self.search.omega_min, self.search.omega_max,
+                               self.search.points_per_decade)
+            reach = grid[0] * (grid[0] / grid[1]) ** _SEARCH_EXTEND
+            if reach < lowest:
+                lowest = float(reach)
+                which = (f"where the W~_max search may go (search.omega_min, "
+                         f"extended by {_SEARCH_EXTEND} grid steps)")
+        period = 2.0 * math.pi * self.material.tau / lowest
+        steps = self.solver.steps_per_cycle
+        if float(material.creep(period / steps)) <= twice_glassy:
+            return
+        limit = _paper_step_limit(material)
+        raise StudyError(
+            f"scheme = 'paper' needs every step dt <= {limit:.6g} s (J(dt) <= 2 J(0) "
+            f"for this material); at Omega = {lowest:.6g}, {which}, {steps} steps "
+            f"per cycle make dt = {period / steps:.6g} s: give steps_per_cycle >= "
+            f"{math.ceil(period / limit)}, or scheme = 'linear'",
+            "solver.steps_per_cycle")
 
     # -- cases ---------------------------------------------------------------
 
@@ -670,9 +725,14 @@ class Study:
                              line=int(match.group(1)) if match else None) from None
         lines = _key_lines(text)
         try:
-            return _study_from_data(data, base_dir)
+            study = _study_from_data(data, base_dir)
+            if study.profile.file is not None:
+                # Read now, so that a missing or unusable file is named with
+                # this study file and the line of its key.
+                study._measured_profile()
         except StudyError as error:
             raise error.located(None, _line_of(lines, error.key), source) from None
+        return study
 
     @classmethod
     def paper(cls, realizations: int = 150, **changes) -> "Study":
@@ -681,10 +741,10 @@ class Study:
             name="putignano-2022-fig6",
             description=("Putignano, Tribol. Lett. 2022: W~_max over 150 realizations "
                          "for the twelve parameter values of Fig. 6"),
-            material=MaterialSpec(E0=1e6, E_inf=1e7, tau=0.1, nu=0.5),
+            material=_PAPER_MATERIAL,
             profile=ProfileSpec(h_rms=4.5e-6, m2=4.5e-4, hurst=0.6, rolloff=4,
                                 scales=128, points_per_min_wavelength=32),
-            law=LawSpec(s0=0.35, ds=0.035),
+            law=_PAPER_LAW,
             omega=PAPER_OMEGA,
             realizations=realizations,
             seed=0,
@@ -709,6 +769,13 @@ _SECTIONS = {
     "search": SearchSpec,
     "solver": SolverSpec,
 }
+# Sections a study file must have, and what they hold; the others ([grid],
+# [search], [solver]) have defaults that are numerical settings, not physics.
+_REQUIRED_SECTIONS = {
+    "material": "E0 and E_inf, tau, or E0 and creep_coefficients, times",
+    "profile": "h_rms, m2, hurst, or a profile file",
+    "law": "s0 and ds",
+}
 _TOP_KEYS = ("name", "description", "realizations", "seed", "frequencies")
 _FREQUENCY_KEYS = ("omega", "start", "stop", "num", "spacing")
 
@@ -727,6 +794,9 @@ def _study_from_data(data: dict, base_dir) -> Study:
             raise _unknown(key, allowed)
     sections = {}
     for name, kind in _SECTIONS.items():
+        if name in _REQUIRED_SECTIONS and name not in data:
+            raise StudyError(f"missing: the [{name}] section ({_REQUIRED_SECTIONS[name]})"
+                             "; the physics has no defaults", name)
         values = data.get(name, {})
         if not isinstance(values, dict):
             raise StudyError("must be a table ([" + name + "])", name)
@@ -739,9 +809,6 @@ def _study_from_data(data: dict, base_dir) -> Study:
             if not file.is_absolute():
                 file = Path(base_dir) / file
             values = dict(values, file=os.path.abspath(file))
-        if name == "profile" and "profile" not in data:
-            raise StudyError("missing: the profile statistics or a profile file",
-                             "profile")
         sections[name] = kind(**values)
     top = {key: data[key] for key in ("name", "description", "realizations", "seed")
            if key in data}

@@ -160,10 +160,12 @@ def test_python_construction_checks_values():
         SolverSpec(scheme="euler")
     with pytest.raises(StudyError, match="grid.mode"):
         GridSpec(mode="random")
-    with pytest.raises(StudyError, match="material.E_inf"):
-        MaterialSpec(creep_coefficients=(1e-7,), times=(0.1,))  # E_inf also given
-    prony = MaterialSpec(E_inf=None, tau=None, creep_coefficients=(5e-7, 2e-7),
-                         times=(0.1, 1.0))
+    with pytest.raises(StudyError, match="material.E_inf: give either"):
+        MaterialSpec(E0=1e6, E_inf=1e7, creep_coefficients=(1e-7,), times=(0.1,))
+    with pytest.raises(StudyError, match="material.E0: missing"):
+        MaterialSpec(E_inf=1e7, tau=0.1)
+    # A Prony series needs no E_inf=None: E_inf has no default (issue 10).
+    prony = MaterialSpec(E0=1e6, creep_coefficients=(5e-7, 2e-7), times=(0.1, 1.0))
     assert prony.tau == 0.1 and prony.build().terms == 2
 
 
