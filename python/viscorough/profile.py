@@ -64,7 +64,14 @@ class Profile:
         length = float(length)
         if not (np.isfinite(length) and length > 0.0):
             raise ValueError(f"length must be finite and > 0 (m), got {length}")
-        self._heights = np.ascontiguousarray(heights - heights.mean())
+        centred = heights - heights.mean()
+        if _is_flat(centred, heights):
+            raise ValueError(
+                "heights are flat (h_rms = 0 once the mean is removed): a profile "
+                "needs relief to touch the body at a mean gap s > 0, and h_rms "
+                "sets every dimensionless group"
+            )
+        self._heights = np.ascontiguousarray(centred)
         self._heights.setflags(write=False)
         self._length = length
 
@@ -112,10 +119,11 @@ class Profile:
             already is one period of a periodic profile: removing a line from
             a periodic profile would create a jump at the period's end).
         spacing_rtol : float
-            Every x step must equal the mean step (x_last - x_first) / (N - 1)
-            to this relative tolerance. The default 1e-3 accepts positions
-            rounded to 7 significant digits in records of a few thousand
-            samples.
+            Every x step must equal the median step to this relative tolerance
+            (the spacing is then the mean step (x_last - x_first) / (N - 1),
+            equal to it within the same tolerance). The default 1e-3 accepts
+            positions rounded to 7 significant digits in records of a few
+            thousand samples.
 
         Notes
         -----
@@ -132,8 +140,8 @@ class Profile:
             The file cannot be opened (missing, a directory, no permission).
         ValueError
             The content cannot be used: not numeric, ragged rows, NaN or inf,
-            fewer than 8 points, non-uniform or non-increasing x, a bad array
-            shape, or bad arguments. The message names the file and the
+            fewer than 8 points, non-uniform or non-increasing x, flat heights
+            (h_rms = 0 after detrending), a bad array shape, or bad arguments. The message names the file and the
             offending line (text) or 0-based row (.npy).
         """
         path = os.fspath(path)
@@ -250,22 +258,32 @@ class Profile:
                     f"{x[-1]:.9g})"
                 )
             steps = np.diff(x)
-            off = np.flatnonzero(np.abs(steps - spacing) > spacing_rtol * spacing)
+            # Against the median step: one bad step moves the mean step too,
+            # so that every good step would seem off and the first be named.
+            typical = float(np.median(steps))
+            off = np.flatnonzero(np.abs(steps - typical) > spacing_rtol * typical)
             if off.size:
                 i = off[0] + 1
                 raise ValueError(
                     f"{source}, {where(i)}: non-uniform spacing: x = {x[i]:.9g} is "
-                    f"{steps[i - 1]:.9g} after the previous x, the mean step is "
-                    f"{spacing:.9g} (relative tolerance spacing_rtol = "
+                    f"{steps[i - 1]:.9g} after the previous x, the typical (median) "
+                    f"step is {typical:.9g} (relative tolerance spacing_rtol = "
                     f"{spacing_rtol:g})"
                 )
             length = n_points * spacing
+        raw = heights
         heights = heights - heights.mean()
         if detrend == "tilt":
             # Least-squares line on the uniform grid (positions centred on
             # their mean, where the fit's intercept is the mean height).
             centred = np.arange(n_points) - 0.5 * (n_points - 1)
             heights = heights - centred * (centred @ heights) / (centred @ centred)
+        if _is_flat(heights, raw):
+            removed = "mean and tilt" if detrend == "tilt" else "mean"
+            raise ValueError(
+                f"{source}: the heights are flat once their {removed} is removed "
+                "(h_rms = 0): nothing to indent the body with"
+            )
         return cls(heights * scale, length * scale)
 
     # --------------------------------------------------------------- properties
@@ -386,6 +404,19 @@ def _cosine_synthesis(coefficients: np.ndarray, n_points: int) -> np.ndarray:
     plan.input_array[:] = coefficients
     plan.execute()  # FFTW itself, unnormalised; c2r may overwrite its input
     return plan.output_array.copy()
+
+
+# Relief below this fraction of the largest raw height is the round-off of
+# removing the mean (and tilt): measured on constants and pure lines, at most
+# 5e-16 of the largest height up to N = 1e6 samples and 5e-14 at 1e7; and a
+# relief 1e-12 of its offset would keep under 4 significant digits anyway.
+_FLAT_RTOL = 1e-12
+
+
+def _is_flat(detrended: np.ndarray, raw: np.ndarray) -> bool:
+    """Whether the detrended heights are zero to the round-off of the raw ones."""
+    relief = float(np.max(np.abs(detrended)))
+    return relief == 0.0 or relief <= _FLAT_RTOL * float(np.max(np.abs(raw)))
 
 
 # --------------------------------------------------------------- file readers
