@@ -772,8 +772,8 @@ _SECTIONS = {
 # Sections a study file must have, and what they hold; the others ([grid],
 # [search], [solver]) have defaults that are numerical settings, not physics.
 _REQUIRED_SECTIONS = {
-    "material": "E0 and E_inf, tau, or E0 and creep_coefficients, times",
-    "profile": "h_rms, m2, hurst, or a profile file",
+    "material": "E0 with E_inf and tau, or E0 with creep_coefficients and times",
+    "profile": "h_rms, m2 and hurst, or a profile file",
     "law": "s0 and ds",
 }
 _TOP_KEYS = ("name", "description", "realizations", "seed", "frequencies")
