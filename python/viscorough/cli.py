@@ -1,8 +1,9 @@
 """The `viscorough` command: demo, run, figures, reproduce, export.
 
 Every command has --help. Errors a user can fix (a bad study file, a store
-made by another study, a failed case) are printed as one message on stderr
-with exit status 2 (usage) or 1 (the run), without a traceback.
+made by another study, a damaged or busy store, a failed case) are printed as
+one message on stderr with exit status 2 (usage) or 1 (the run), without a
+traceback; notes on a store (damaged cases recomputed) as "note:" lines.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -272,7 +274,8 @@ def _require_store(path) -> None:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of the `viscorough` command; returns the exit status."""
     from .execution import ExecutionError, StudyFailures
-    from .store import StoreBusyError, StoreMismatchError
+    from .store import StoreBusyError, StoreDamagedError, StoreMismatchError, \
+        StoreWarning
     from .study import StudyError
 
     parser = build_parser()
@@ -282,12 +285,26 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return 2
     handlers = {"demo": _demo, "run": _run, "figures": _figures,
                 "reproduce": _reproduce, "export": _export}
+
+    shown = warnings.showwarning
+
+    def show(message, category, *rest):
+        # A store's notes (damaged cases recomputed, ...) as sentences.
+        if issubclass(category, StoreWarning):
+            print(f"viscorough {args.command}: note: {message}", file=sys.stderr)
+        else:
+            shown(message, category, *rest)
+
     try:
-        return handlers[args.command](args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", StoreWarning)
+            warnings.showwarning = show
+            return handlers[args.command](args)
     except StudyError as error:
         print(f"viscorough {args.command}: {error}", file=sys.stderr)
         return 2
-    except (StoreMismatchError, StoreBusyError, StudyFailures, ExecutionError) as error:
+    except (StoreDamagedError, StoreMismatchError, StoreBusyError, StudyFailures,
+            ExecutionError) as error:
         print(f"viscorough {args.command}: {error}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

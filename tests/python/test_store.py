@@ -56,7 +56,9 @@ def test_layout_units_and_inputs(tmp_path, study):
     assert store.pending() == study.cases()
     ds = store.dataset()
     assert dict(ds.sizes) == {"point": 3, "realization": 2, "omega": 3,
-                              "evaluation": study.search.max_evaluations + 3}
+                              "evaluation": study.search.max_evaluations + 3,
+                              "case_variable": 12}
+    assert ds["checksum"].attrs["variables"].split()[:2] == ["work", "cycles"]
     assert ds["work"].dims == ("point", "realization", "omega")
     assert ds["work_max"].dims == ("point", "realization")
     assert ds["h_rms"].attrs["units"] == "m" and ds["wavelength"].attrs["units"] == "m"
@@ -122,15 +124,21 @@ def test_changed_study_is_refused(tmp_path, study):
 
 
 def test_lock(tmp_path, study):
-    store = ResultStore.open(tmp_path / "r.zarr", study)
-    lock = tmp_path / "r.zarr" / "viscorough.lock"
-    lock.write_text(str(os.getppid()))  # a live process holds it
-    with pytest.raises(StoreBusyError, match="in use by process"):
-        with store.lock():
-            pass
-    lock.write_text("999999999")  # a process that is gone (kill -9): taken over
+    """A second writer is refused while the first holds the store (an flock, here
+    from a second open file in the same process); a lock file that no one holds,
+    as a killed run leaves it, is taken over."""
+    path = tmp_path / "r.zarr"
+    store = ResultStore.open(path, study)
+    lock = path / "viscorough.lock"
     with store.lock():
-        assert lock.read_text() == str(os.getpid())
+        assert lock.read_text().split()[0] == str(os.getpid())
+        with pytest.raises(StoreBusyError, match=f"in use by process {os.getpid()}"):
+            with ResultStore.open(path, study).lock():
+                pass
+    assert not lock.exists()
+    lock.write_text("999999999 elsewhere\n")  # left behind by a process now gone
+    with store.lock():
+        assert lock.read_text().split()[0] == str(os.getpid())
     assert not lock.exists()
 
 
@@ -139,8 +147,8 @@ def test_partial_files_are_cleaned(tmp_path, study):
     ResultStore.open(path, study)
     partial = path / "work" / "0.0.0.deadbeef.partial"
     partial.write_bytes(b"cut short")
-    ResultStore.open(path, study)
-    assert not partial.exists()
+    with ResultStore.open(path, study).lock():  # only by the run that holds the store
+        assert not partial.exists()
 
 
 def filled(tmp_path, study) -> xr.Dataset:
