@@ -549,7 +549,8 @@ def _cycle_work(times, load, separation, law, quadrature="time", tol=0.0) -> flo
         sizes = 0.5 * (np.abs(integrand[1:]) + np.abs(integrand[:-1])) * np.diff(times)
     else:
         terms = -0.5 * (load[1:] + load[:-1]) * np.diff(separation)
-        sizes = 0.5 * (np.abs(load[1:]) + np.abs(load[:-1])) * np.abs(np.diff(separation))
+        sizes = (0.5 * (np.abs(load[1:]) + np.abs(load[:-1]))
+                 * np.abs(np.diff(separation)))
     work = float(np.sum(terms))
     resolution = (WORK_RESOLUTION * tol + terms.size * np.finfo(float).eps) * float(
         np.sum(sizes))
@@ -678,8 +679,8 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
         state_rule = ("the state rule is off (it needs history='recursive', "
                       "cycles=None)")
     else:
-        state_rule = (f"the internal state changed by {state_changes[-1]:.3e} (relative)"
-                      f" over the last cycle, above steady_tol/10 = "
+        state_rule = (f"the internal state changed by {state_changes[-1]:.3e} "
+                      "(relative) over the last cycle, above steady_tol/10 = "
                       f"{STATE_CHANGE_FRACTION * steady_tol:.3e}")
     error = ConvergenceError(
         f"no periodic steady state after max_cycles={max_cycles} cycles: {why}; and "

@@ -795,8 +795,9 @@ def _study_from_data(data: dict, base_dir) -> Study:
     sections = {}
     for name, kind in _SECTIONS.items():
         if name in _REQUIRED_SECTIONS and name not in data:
-            raise StudyError(f"missing: the [{name}] section ({_REQUIRED_SECTIONS[name]})"
-                             "; the physics has no defaults", name)
+            raise StudyError(f"missing: the [{name}] section "
+                             f"({_REQUIRED_SECTIONS[name]}); the physics has no "
+                             "defaults", name)
         values = data.get(name, {})
         if not isinstance(values, dict):
             raise StudyError("must be a table ([" + name + "])", name)

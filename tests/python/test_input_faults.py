@@ -28,7 +28,8 @@ E0, E_INF, TAU = 1e6, 1e7, 0.1
 SLS_SECTION = "[material]\nE0 = 1e6\nE_inf = 1e7\ntau = 0.1\nnu = 0.5\n"
 # The same solid as one Prony term: the coefficient as standard_linear_solid
 # computes it, written with all its digits (repr), at the time tau.
-PRONY_SECTION = (f"[material]\nE0 = 1e6\ncreep_coefficients = [{1 / E0 - 1 / E_INF!r}]\n"
+PRONY_SECTION = ("[material]\nE0 = 1e6\n"
+                 f"creep_coefficients = [{1 / E0 - 1 / E_INF!r}]\n"
                  "times = [0.1]\nnu = 0.5\n")
 
 
