@@ -96,14 +96,17 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser(
         "run", help="run a study file into a results store (resumable)",
         description="Run every case of the study not yet in the store. Rerunning "
-                    "the same study on the same store resumes it; a store made by a "
-                    "different study is refused.", epilog=_EPILOG,
+                    "the same study on the same store resumes it (finished cases "
+                    "are checked first; damaged ones are recomputed); a store made "
+                    "by a different study is refused.", epilog=_EPILOG,
     )
     run.add_argument("study", help="study file (TOML)")
     run.add_argument("-o", "--output", required=True, metavar="STORE",
                      help="results store (a .zarr folder)")
     run.add_argument("--overwrite", action="store_true",
-                     help="delete a store made by a different study and start over")
+                     help="delete a store made by a different study (or damaged "
+                          "beyond repair) and start over; refused while another "
+                          "run writes it")
     run.add_argument("--netcdf", metavar="FILE", help="also export to netCDF")
     run.add_argument("--csv", metavar="FILE", help="also export to CSV")
     _add_execution(run)

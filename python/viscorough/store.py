@@ -557,9 +557,8 @@ class _FileLock:
                 os.lseek(descriptor, 0, os.SEEK_SET)
                 holder = os.read(descriptor, 256).decode(errors="replace").split()
                 os.close(descriptor)
-                who = f"process {holder[0]}" + (f" on {holder[1]}" if len(holder) > 1
-                                                else "") if holder else \
-                    "another process"
+                who = f"process {' on '.join(holder[:2])}" if holder else \
+                    "another process"  # it has not yet written its name
                 raise StoreBusyError(f"{what} is in use by {who}; wait for it to "
                                      "finish")
             try:
@@ -800,6 +799,16 @@ class ResultStore:
                 "and are rewritten from the study"), stacklevel=4)
         if not self._checksummed:
             warnings.warn(StoreWarning(_legacy_note(self.path, attrs)), stacklevel=4)
+        from . import __version__
+
+        created_by = attrs.get("viscorough_version")
+        if created_by != __version__ and np.any(status == STATUS_DONE):
+            # The fingerprint covers every setting, not the code that ran them.
+            warnings.warn(StoreWarning(
+                f"{self.path} was created by viscorough {created_by}, and this is "
+                f"{__version__}: its cases are resumed under the same settings, but "
+                "those computed by the two versions differ wherever the solver "
+                "changed between them"), stacklevel=4)
 
     def status(self) -> np.ndarray:
         """The status of every case; a finished case whose data fail the checks

@@ -147,17 +147,22 @@ def test_damaged_cases_are_recomputed_by_run(damaged, finished, capsys):
     assert status == 0 and "note" not in err
 
 
-def test_missing_consolidated_metadata_is_a_sentence(finished, tmp_path, capsys):
+@pytest.mark.parametrize("damage, message", [
+    (Path.unlink, "its consolidated metadata {file} are missing"),
+    (_truncate, "{file} cannot be read (JSONDecodeError"),
+])
+def test_damaged_consolidated_metadata_is_a_sentence(finished, tmp_path, capsys,
+                                                    damage, message):
     path = tmp_path / "r.zarr"
     shutil.copytree(finished, path)
-    (path / ".zmetadata").unlink()
+    damage(path / ".zmetadata")
     for command in (["run", TINY, "-o", path, "--serial", "--no-progress"],
                     ["figures", path, "-o", tmp_path / "figs"],
                     ["export", path, tmp_path / "r.csv"]):
         status, out, err = viscorough(capsys, *command)
         assert status == 1, (command, out, err)
-        assert f"{path} is damaged: its consolidated metadata {path / '.zmetadata'} " \
-               "are missing" in err, err
+        assert f"{path} is damaged: " + message.format(file=path / ".zmetadata") \
+            in err, err
         assert "Traceback" not in err
 
 
@@ -188,6 +193,21 @@ def test_store_format_1_is_read_with_a_note(finished, tmp_path, capsys):
     assert "1 finished case(s) failed verification" in err
     with pytest.warns(StoreWarning, match="store format 1"):
         assert_same_results(path, finished)
+
+
+def test_resume_by_another_version_is_noted(finished, tmp_path, capsys):
+    """The fingerprint covers every setting, not the code: a run resuming cases
+    stored by another viscorough version says so."""
+    path = tmp_path / "r.zarr"
+    shutil.copytree(finished, path)
+    consolidated = json.loads((path / ".zmetadata").read_text())
+    consolidated["metadata"][".zattrs"]["viscorough_version"] = "0.0.1"
+    (path / ".zmetadata").write_text(json.dumps(consolidated))
+    (path / "work" / "0.1.0").unlink()  # something to resume
+    status, out, err = viscorough(capsys, "run", TINY, "-o", path, "--serial",
+                                  "--no-progress")
+    assert status == 0, err
+    assert f"{path} was created by viscorough 0.0.1, and this is" in err
 
 
 # ----------------------------------------------------------------------------
