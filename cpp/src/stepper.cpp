@@ -62,6 +62,7 @@ StepRecord Stepper::step(double time, Control control, double value) {
     throw std::invalid_argument(message.str());
   }
   const double time_step = steps_taken_ == 0 ? 0.0 : time - last_time_;
+  check_time_step(time_step, time);
   const double compliance = history_->prepare(time_step, known_part_);
   // Paper Eq. 18: the past shifts the profile, h_eff = h - G * b.
   kernel_.apply(known_part_, shifted_heights_);
@@ -106,6 +107,26 @@ StepRecord Stepper::step(double time, Control control, double value) {
   record.iterations = solution_.iterations;
   record.residual = solution_.residual;
   return record;
+}
+
+// The paper's scheme needs J(dt) <= 2 J(0) on every step: beyond it the
+// discrete relaxation turns negative and soon diverges (the proof is beside
+// the Python check, simulate._paper_step_limit, which refuses such grids
+// first). The slack of 1e-12 lets through the ulps by which this exp and
+// numpy's, or dt (k+1) - dt k and dt, may differ on a grid Python accepted.
+void Stepper::check_time_step(double time_step, double time) const {
+  if (options_.scheme != Scheme::paper || !(time_step > 0.0)) return;
+  const double step_creep = material_.creep(time_step);
+  const double twice_glassy = 2.0 * material_.creep(0.0);
+  if (step_creep > twice_glassy * (1.0 + 1e-12)) {
+    std::ostringstream message;
+    message << "scheme 'paper': step " << steps_taken_ << " (t = " << time
+            << " s) has dt = " << time_step << " s, where J(dt) = " << step_creep
+            << " 1/Pa > 2 J(0) = " << twice_glassy
+            << " 1/Pa: the discrete relaxation turns negative; take smaller steps "
+               "or scheme 'linear'";
+    throw std::invalid_argument(message.str());
+  }
 }
 
 const Vector& Stepper::recent_pressure(long long step) const {

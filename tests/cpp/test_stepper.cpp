@@ -451,6 +451,28 @@ TEST(Stepper, RunRecordsEveryStepAndKeepsAskedFields) {
   EXPECT_EQ(by_run.steps_taken(), times.size());
 }
 
+// The paper's scheme needs J(dt) <= 2 J(0) on every step; for this solid
+// (E_inf = 10 E0) J(dt) = 2 J(0) at dt = tau ln(9/8), from the closed form
+// J(t) = 1/E0 - (1/E0 - 1/E_inf) exp(-t/tau). A step past it is refused with
+// the body unchanged, one inside it runs, and the linear scheme takes any step.
+TEST(Stepper, PaperSchemeRefusesStepsPastItsLimit) {
+  const Vector heights = viscorough_test::sinusoid(64, 1.0e-5);
+  const Material material =
+      viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
+  const double limit = kTau * std::log(9.0 / 8.0);
+  Stepper paper(heights, kLength, material, options_with(Scheme::paper));
+  paper.reset(Start::virgin, Control::mean_gap, 0.0);
+  paper.step(0.0, Control::mean_gap, 5e-6);
+  EXPECT_THROW(paper.step(limit * (1.0 + 1e-9), Control::mean_gap, 5e-6),
+               std::invalid_argument);
+  EXPECT_EQ(paper.steps_taken(), 1u);
+  EXPECT_NO_THROW(paper.step(limit * (1.0 - 1e-9), Control::mean_gap, 5e-6));
+  Stepper linear(heights, kLength, material, options_with(Scheme::linear));
+  linear.reset(Start::virgin, Control::mean_gap, 0.0);
+  linear.step(0.0, Control::mean_gap, 5e-6);
+  EXPECT_NO_THROW(linear.step(100.0 * kTau, Control::mean_gap, 5e-6));
+}
+
 TEST(Stepper, TimesThatDoNotIncreaseThrow) {
   const Vector heights = viscorough_test::sinusoid(64, 1.0e-5);
   const Material material =

@@ -103,6 +103,7 @@ class Stepper {
   std::vector<Vector> recent_pressures_;  // step k in slot k mod (period + 1)
   bool seeded_ = false;                   // slots of steps -n..0 hold a seed cycle
   const Vector& recent_pressure(long long step) const;
+  void check_time_step(double time_step, double time) const;
   double last_time_ = 0.0, last_time_step_ = 0.0;
   std::size_t steps_taken_ = 0;
 };
