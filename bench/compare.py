@@ -621,25 +621,48 @@ def viscoelastic_section(report, core, tm, points, warm_cycles, load_control, re
     )
 
     if load_control:
+        # Load control on the loads of the default gap-controlled run: cycle 2
+        # (the cycle Tamaas is timed on), the transient of cycles 1-8 from the
+        # virgin body and the steady cycles after it (issue 15).
+        all_cycles = STEADY_CYCLES + repeats
+        every_time = TIME_STEP * np.arange(all_cycles * STEPS_PER_CYCLE + 1)
+        reference = viscorough_stepper(core, heights, length)
+        reference.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
+        every_load = np.asarray(reference.run(
+            list(every_time), core.Control.mean_gap,
+            list(prescribed_gap(every_time)), [])["load"])
         stepper = viscorough_stepper(core, heights, length)
-        stepper.reset(core.Start.virgin, core.Control.load, float(loads[0]))
-        stepper.run(list(times[warm]), core.Control.load, list(loads[warm]), [])
-        with Stopwatch() as watch:
-            last = stepper.run(
-                list(times[timed]), core.Control.load, list(loads[timed]), []
-            )
-        elapsed = watch.elapsed / STEPS_PER_CYCLE
-        deviation = np.max(np.abs(last["mean_gap"] - gaps[timed])) / (MEAN_GAP * H_RMS)
-        report.add(
-            "viscoelastic",
-            Timing(
-                "viscorough default, load control (its loads)",
-                points,
-                elapsed,
-                float(np.mean(last["iterations"])),
-                deviation,
-            ),
-        )
+        stepper.reset(core.Start.virgin, core.Control.load, float(every_load[0]))
+        per_cycle = []
+        for cycle in range(-1, all_cycles):
+            part = (slice(0, 1) if cycle < 0 else
+                    slice(cycle * STEPS_PER_CYCLE + 1, (cycle + 1) * STEPS_PER_CYCLE + 1))
+            with Stopwatch() as watch:
+                record = stepper.run(list(every_time[part]), core.Control.load,
+                                     list(every_load[part]), [])
+            if cycle >= 0:
+                deviation = np.max(np.abs(np.asarray(record["mean_gap"])
+                                          - prescribed_gap(every_time[part])))
+                per_cycle.append((watch.elapsed / STEPS_PER_CYCLE,
+                                  float(np.mean(record["iterations"])),
+                                  deviation / (MEAN_GAP * H_RMS)))
+        step_time, step_iterations, deviation = per_cycle[warm_cycles]
+        report.add("viscoelastic", Timing(
+            "viscorough default, load control (its loads)", points, step_time,
+            step_iterations, deviation, note=f"cycle {warm_cycles + 1}"))
+        transient = per_cycle[:STEADY_CYCLES]
+        report.add("viscoelastic", Timing(
+            f"viscorough default, load control, cycles 1-{STEADY_CYCLES}", points,
+            Elapsed.mean([row[0] for row in transient]),
+            float(np.mean([row[1] for row in transient])),
+            max(row[2] for row in transient), note="mean per step"))
+        steady = per_cycle[STEADY_CYCLES:]
+        report.add("viscoelastic", Timing(
+            "viscorough default, load control, steady cycle", points,
+            Elapsed.median([row[0] for row in steady]),
+            float(np.median([row[1] for row in steady])),
+            max(row[2] for row in steady),
+            note=f"median of cycles {STEADY_CYCLES + 1}-{all_cycles}"))
     if tm is None:
         return
     solver = TamaasViscoelastic(tm, heights, length, TIME_STEP)
@@ -880,10 +903,26 @@ def summary(report):
             points,
         )
         line(
-            "   viscoelastic step vs Tamaas (both load control)",
+            "   viscoelastic step vs Tamaas (both load control, cycle 2)",
             100,
             "viscoelastic",
-            "viscorough default, load",
+            "viscorough default, load control (its loads)",
+            "Tamaas",
+            points,
+        )
+        line(
+            "   the same, load control in a steady cycle",
+            100,
+            "viscoelastic",
+            "viscorough default, load control, steady",
+            "Tamaas",
+            points,
+        )
+        line(
+            "   the same, load control over cycles 1-8 from virgin",
+            100,
+            "viscoelastic",
+            "viscorough default, load control, cycles",
             "Tamaas",
             points,
         )
@@ -995,7 +1034,6 @@ def main(argv=None) -> int:
         1 if quick else 3,
         not args.skip_contactmechanics,
     )
-    # viscorough's load control is not the target, and slow at 16384: 4096 only.
     for points in viscoelastic_sizes:
         viscoelastic_section(
             report,
@@ -1003,7 +1041,7 @@ def main(argv=None) -> int:
             tm,
             points,
             1,
-            load_control=points <= 4096,
+            load_control=True,
             repeats=1 if quick else 3,
         )
     if tm is not None and not quick:
