@@ -33,6 +33,7 @@ member already in the store (a resumed run) is copied from the store.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import multiprocessing
@@ -43,9 +44,9 @@ import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, Iterator, List, Optional, Tuple
+from typing import ContextManager, Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
@@ -296,11 +297,6 @@ def _size(count: float) -> str:
     return f"{count / 1e3:.3g} kB"
 
 
-def _local_processes(workers: Optional[int], serial: bool, cases: int) -> int:
-    """How many cases run at once here: the pool's workers, or 1 (serial)."""
-    return 1 if serial else min(workers or default_workers(), cases)
-
-
 def _check_local_memory(study: Study, processes: int) -> None:
     """Refuse (ExecutionError) when `processes` cases at once cannot fit in the
     memory available here; no check where that is unknown."""
@@ -352,7 +348,8 @@ def _check_cluster_memory(study: Study, client) -> None:
 
 
 # ----------------------------------------------------------------------------
-# Backends: each yields CaseResult or CaseFailure as cases finish.
+# Case streams, one per backend (below): each yields CaseResult or CaseFailure
+# as cases finish.
 
 Case = Tuple[int, int]
 
@@ -490,6 +487,121 @@ def _dask(study: Study, cases: List[Case], client) -> Iterator:
         study_future.release()
 
 
+# ----------------------------------------------------------------------------
+# Where cases run: chosen once, by run_study, from its arguments (_backend).
+
+
+class _Backend:
+    """What a run needs from where its cases run.
+
+    connected(): a context inside which the backend can run cases (for a Dask
+    scheduler address, a client connected on entry and closed on exit); the
+    methods below are for use inside it, with `count` the cases to compute.
+    check_memory refuses (ExecutionError) a study too large before any case
+    starts; where names the place for the progress line; cases yields a
+    CaseResult or CaseFailure for each case as it finishes.
+    """
+
+    def connected(self) -> ContextManager["_Backend"]:
+        return contextlib.nullcontext(self)
+
+    def check_memory(self, study: Study, count: int) -> None:
+        raise NotImplementedError
+
+    def where(self, count: int) -> str:
+        raise NotImplementedError
+
+    def cases(self, study: Study, cases: List[Case]) -> Iterator:
+        raise NotImplementedError
+
+
+class _Local(_Backend):
+    """Cases run on this machine, processes(count) of them at once."""
+
+    def processes(self, count: int) -> int:
+        raise NotImplementedError
+
+    def check_memory(self, study: Study, count: int) -> None:
+        _check_local_memory(study, self.processes(count))
+
+
+@dataclass(frozen=True)
+class _InProcess(_Local):
+    """This process, one case after another (serial=True)."""
+
+    def processes(self, count: int) -> int:
+        return 1
+
+    def where(self, count: int) -> str:
+        return "this process"
+
+    def cases(self, study: Study, cases: List[Case]) -> Iterator:
+        return _serial(study, cases)
+
+
+@dataclass(frozen=True)
+class _LocalPool(_Local):
+    """A pool of `workers` processes here, or one per case for fewer cases."""
+
+    workers: int
+
+    def processes(self, count: int) -> int:
+        return min(self.workers, count)
+
+    def where(self, count: int) -> str:
+        return f"{self.processes(count)} local worker process(es)"
+
+    def cases(self, study: Study, cases: List[Case]) -> Iterator:
+        return _pool(study, cases, self.processes(len(cases)))
+
+
+@dataclass(frozen=True)
+class _DaskCluster(_Backend):
+    """A Dask cluster, through `client`, or through a client of the scheduler at
+    `scheduler` that connected() makes (ExecutionError if none answers)."""
+
+    client: object = None
+    scheduler: Optional[str] = None
+
+    @contextlib.contextmanager
+    def connected(self) -> Iterator["_DaskCluster"]:
+        if self.client is not None:
+            yield self
+            return
+        client = _connect(self.scheduler)
+        try:
+            yield _DaskCluster(client=client, scheduler=self.scheduler)
+        finally:
+            client.close()
+
+    def check_memory(self, study: Study, count: int) -> None:
+        _check_cluster_memory(study, self.client)
+
+    def where(self, count: int) -> str:
+        return f"Dask cluster {self.client.scheduler.address}"
+
+    def cases(self, study: Study, cases: List[Case]) -> Iterator:
+        return _dask(study, cases, self.client)
+
+
+def _backend(*, workers: Optional[int], scheduler: Optional[str], client,
+             serial: bool) -> _Backend:
+    """The backend that run_study's arguments name (ValueError for a mix)."""
+    chosen = sum([client is not None, scheduler is not None, bool(serial)])
+    if chosen > 1:
+        raise ValueError("choose one of client, scheduler or serial")
+    if workers is not None and (int(workers) != workers or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers}")
+    if workers is not None and chosen:
+        raise ValueError("workers sets the local pool: not with client, scheduler "
+                         "or serial")
+    if client is not None or scheduler is not None:
+        return _DaskCluster(client=client, scheduler=scheduler)
+    if serial:
+        return _InProcess()
+    return _LocalPool(default_workers() if workers is None else int(workers))
+
+
 def run_study(
     study: Study,
     store,
@@ -526,29 +638,20 @@ def run_study(
     """
     from .store import ResultStore
 
-    backends = sum([client is not None, scheduler is not None, bool(serial)])
-    if backends > 1:
-        raise ValueError("choose one of client, scheduler or serial")
-    if workers is not None and (int(workers) != workers or workers < 1):
-        raise ValueError(f"workers must be an integer >= 1, got {workers}")
-    if workers is not None and backends:
-        raise ValueError("workers sets the local pool: not with client, scheduler "
-                         "or serial")
-
-    if client is None and scheduler is None and not Path(store).exists():
+    backend = _backend(workers=workers, scheduler=scheduler, client=client,
+                       serial=serial)
+    if isinstance(backend, _Local) and not Path(store).exists():
         # A new store: every case is to be computed. A study too large is
         # refused before the store is made, so that a smaller study can use
-        # the same path (the check in _compute covers resumed stores).
+        # the same path (_Run.compute checks resumed stores, and a Dask
+        # cluster's memory once connected).
         status = np.zeros((len(study.points()), study.realizations), "i1")
         compute = len(_plan(study, study.cases(), status, similarity).compute)
-        _check_local_memory(study, _local_processes(workers, serial, compute))
+        backend.check_memory(study, compute)
     results = ResultStore.open(store, study, overwrite=overwrite)
     with results.lock():
-        pending = results.pending()
-        total = len(study.cases())
-        if pending:
-            _run_pending(study, results, pending, total, workers, scheduler, client,
-                         serial, progress, similarity)
+        _run_pending(study, results, backend, progress=progress,
+                     similarity=similarity)
         return results.dataset()
 
 
@@ -613,115 +716,117 @@ def _copy(study: Study, source: CaseResult, point: int,
     )
 
 
-def _write_copies(study, results, source: CaseResult, cases, failures) -> None:
-    for point, realization in cases:
-        try:
-            copy = _copy(study, source, point, realization)
-        except Exception as error:  # noqa: BLE001 - recorded, the study goes on
-            failures.append(CaseFailure(point, realization,
-                                        f"{type(error).__name__}: {error}"))
-            results.write_failure(point, realization)
-            continue
-        results.write(copy)
-
-
-def _run_pending(study, results, pending, total, workers, scheduler, client, serial,
-                 progress, similarity=True):
+def _run_pending(study: Study, results, backend: _Backend, *, progress: bool,
+                 similarity: bool) -> None:
+    """Copy or compute every case not yet done in the store `results`, each
+    stored as it comes; StudyFailures at the end if some failed."""
     from tqdm import tqdm
 
+    pending = results.pending()
+    if not pending:
+        return
+    total = len(study.cases())
     plan = _plan(study, pending, results.status(), similarity)
-    failures = []
     bar = tqdm(total=total, initial=total - len(pending), unit="case",
                desc=study.name, disable=not progress, file=sys.stderr,
                dynamic_ncols=True, smoothing=0.1)
-    if progress and not plan.compute:
-        bar.write(f"0 of {total} cases to run: {plan.copied} copied from similar "
-                  f"stored cases; results in {results.path}", file=sys.stderr)
+    run = _Run(study, results, plan, total=total, bar=bar, progress=progress)
+    if not plan.compute:
+        run.say(f"0 of {total} cases to run: {plan.copied} copied from similar "
+                f"stored cases; results in {results.path}")
     try:
         # Groups already in the store first: no solving, and done at once.
         for case, source in plan.from_store:
-            _write_copies(study, results, CaseResult(**results.read(*source)),
-                          [case], failures)
+            run.write_copies(CaseResult(**results.read(*source)), [case])
             bar.update()
         if plan.compute:
-            _compute(study, results, plan, total, workers, scheduler, client, serial,
-                     progress, bar, failures)
+            run.compute(backend)
     finally:
         bar.close()
-    if failures:
-        raise StudyFailures(failures)
+    if run.failures:
+        raise StudyFailures(run.failures)
 
 
-def _compute(study, results, plan, total, workers, scheduler, client, serial,
-             progress, bar, failures):
-    own_client = None
-    if scheduler is not None:
-        own_client = client = _connect(scheduler)
-    try:
-        if client is not None:
-            _check_cluster_memory(study, client)
-            stream = _dask(study, plan.compute, client)
-            where = f"Dask cluster {client.scheduler.address}"
-        else:
-            count = _local_processes(workers, serial, len(plan.compute))
-            _check_local_memory(study, count)
-            if serial:
-                stream = _serial(study, plan.compute)
-                where = "this process"
+@dataclass
+class _Run:
+    """One run's pending cases on their way into the store: the plan, the
+    progress bar (shown or not), and the failures so far."""
+
+    study: Study
+    results: object  # the ResultStore, this process its only writer
+    plan: _Plan
+    total: int  # cases in the study
+    bar: object  # tqdm
+    progress: bool
+    failures: List[CaseFailure] = field(default_factory=list)
+
+    def say(self, line: str) -> None:
+        if self.progress:
+            self.bar.write(line, file=sys.stderr)
+
+    def compute(self, backend: _Backend) -> None:
+        """Run the plan's cases on `backend`, storing each outcome as it comes."""
+        count = len(self.plan.compute)
+        with backend.connected() as connected:
+            connected.check_memory(self.study, count)
+            copied = (f"; {self.plan.copied} copied from similar cases (the same "
+                      "dimensionless problem)" if self.plan.copied else "")
+            self.say(f"{count} of {self.total} cases to run on "
+                     f"{connected.where(count)}{copied}; results in "
+                     f"{self.results.path}")
+            stream = connected.cases(self.study, self.plan.compute)
+            try:
+                self.store_outcomes(stream)
+            except BrokenProcessPool as error:  # only a local pool breaks
+                raise self.worker_died(connected.processes(count), error) from error
+            finally:
+                stream.close()
+
+    def store_outcomes(self, stream: Iterator) -> None:
+        """Write each outcome of `stream` as it comes, with the copies of its case."""
+        for outcome in stream:
+            members = self.plan.copies.get((outcome.point, outcome.realization), [])
+            if isinstance(outcome, CaseFailure):
+                # Its copies are marked failed too, so that a rerun retries them.
+                self.failures.append(outcome)
+                self.results.write_failure(outcome.point, outcome.realization)
+                for point, realization in members:
+                    self.failures.append(CaseFailure(
+                        point, realization, "not computed: the similar case it "
+                        f"copies (point {outcome.point}, realization "
+                        f"{outcome.realization}) failed"))
+                    self.results.write_failure(point, realization)
+                self.bar.set_postfix(failed=len(self.failures))
             else:
-                stream = _pool(study, plan.compute, count)
-                where = f"{count} local worker process(es)"
-        if progress:
-            copied = (f"; {plan.copied} copied from similar cases (the same "
-                      "dimensionless problem)" if plan.copied else "")
-            bar.write(f"{len(plan.compute)} of {total} cases to run on {where}"
-                      f"{copied}; results in {results.path}", file=sys.stderr)
-        try:
-            _store_outcomes(study, results, plan, stream, bar, failures)
-        except BrokenProcessPool as error:
-            raise _worker_died(study, results, total, count, error) from error
-        finally:
-            stream.close()
-    finally:
-        if own_client is not None:
-            own_client.close()
+                self.results.write(outcome)
+                self.write_copies(outcome, members)
+            self.bar.update(1 + len(members))
 
+    def write_copies(self, source: CaseResult, cases: List[Case]) -> None:
+        for point, realization in cases:
+            try:
+                copy = _copy(self.study, source, point, realization)
+            except Exception as error:  # noqa: BLE001 - recorded, the study goes on
+                self.failures.append(CaseFailure(point, realization,
+                                                 f"{type(error).__name__}: {error}"))
+                self.results.write_failure(point, realization)
+                continue
+            self.results.write(copy)
 
-def _store_outcomes(study, results, plan, stream, bar, failures) -> None:
-    """Write each outcome of `stream` as it comes, with the copies of its case."""
-    for outcome in stream:
-        members = plan.copies.get((outcome.point, outcome.realization), [])
-        if isinstance(outcome, CaseFailure):
-            # Its copies are marked failed too, so that a rerun retries them.
-            failures.append(outcome)
-            results.write_failure(outcome.point, outcome.realization)
-            for point, realization in members:
-                failures.append(CaseFailure(
-                    point, realization, "not computed: the similar case it "
-                    f"copies (point {outcome.point}, realization "
-                    f"{outcome.realization}) failed"))
-                results.write_failure(point, realization)
-            bar.set_postfix(failed=len(failures))
-        else:
-            results.write(outcome)
-            _write_copies(study, results, outcome, members, failures)
-        bar.update(1 + len(members))
+    def worker_died(self, processes: int, error) -> ExecutionError:
+        """The sentence for a pool of `processes` broken by the death of a worker."""
+        from .store import STATUS_DONE
 
-
-def _worker_died(study, results, total, workers, error) -> ExecutionError:
-    """The sentence for a pool broken by the death of a worker."""
-    from .store import STATUS_DONE
-
-    done = int((results.status() == STATUS_DONE).sum())
-    case, _ = case_memory(study)
-    return ExecutionError(
-        f"a worker process died ({error}) while {workers} local worker(s) ran the "
-        f"study: most often the system's out-of-memory killer (see dmesg; one case "
-        f"needs about {_size(case)}: use fewer workers with --workers, or a "
-        "smaller grid), else a signal from outside; the "
-        f"{done} of {total} cases finished are kept in {results.path}, and "
-        "rerunning the same command resumes from them"
-    )
+        done = int((self.results.status() == STATUS_DONE).sum())
+        case, _ = case_memory(self.study)
+        return ExecutionError(
+            f"a worker process died ({error}) while {processes} local worker(s) ran "
+            f"the study: most often the system's out-of-memory killer (see dmesg; "
+            f"one case needs about {_size(case)}: use fewer workers with --workers, "
+            "or a smaller grid), else a signal from outside; the "
+            f"{done} of {self.total} cases finished are kept in {self.results.path}, "
+            "and rerunning the same command resumes from them"
+        )
 
 
 def _connect(scheduler: str):
