@@ -20,14 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Optional
 
-from .study import (
-    LawSpec,
-    MaterialSpec,
-    ProfileSpec,
-    SearchSpec,
-    SolverSpec,
-    Study,
-)
+from .study import PAPER_OMEGA, GridSpec, Study
 
 __all__ = ["DemoSettings", "run_demo", "base_case_figures", "BASE_OMEGA",
            "FIG3_TIME"]
@@ -46,8 +39,7 @@ class DemoSettings:
     points_per_wavelength: int = 8
     realizations: int = 4
     steps_per_cycle: int = 32
-    fig5_omega: tuple = (0.1, 0.2154, 0.4642, 1.0, 2.154, 4.642, 6.8, 10.0, 21.54,
-                         46.42, 100.0)
+    fig5_omega: tuple = PAPER_OMEGA  # the paper's Fig. 5 axis
 
     @classmethod
     def quick(cls) -> "DemoSettings":
@@ -57,22 +49,24 @@ class DemoSettings:
                    fig5_omega=(1.0, 6.8, 30.0))
 
 
+def _demo_study(settings: DemoSettings, **changes) -> Study:
+    """The paper's study (Study.paper) made small: the settings' grid, steps and
+    realizations, W~ kept at the base Omega only, the search to 0.02 decades of
+    Omega, tighter solver tolerances (tol 1e-8, steady_tol 1e-4)."""
+    demo = {
+        "name": "demo", "description": "", "omega": (BASE_OMEGA,),
+        "profile.scales": settings.scales,
+        "profile.points_per_min_wavelength": settings.points_per_wavelength,
+        "search.tolerance": 0.02,
+        "solver.steps_per_cycle": settings.steps_per_cycle,
+        "solver.tol": 1e-8, "solver.steady_tol": 1e-4,
+    }
+    return Study.paper(settings.realizations, **{**demo, **changes})
+
+
 def _base_study(settings: DemoSettings, **changes) -> Study:
-    study = Study(
-        name="demo",
-        material=MaterialSpec(E0=1e6, E_inf=1e7, tau=0.1, nu=0.5),
-        profile=ProfileSpec(h_rms=4.5e-6, m2=4.5e-4, hurst=0.6, rolloff=4,
-                            scales=settings.scales,
-                            points_per_min_wavelength=settings.points_per_wavelength),
-        law=LawSpec(s0=0.35, ds=0.035),
-        omega=(BASE_OMEGA,),
-        realizations=settings.realizations,
-        search=SearchSpec(omega_min=1.0, omega_max=46.42, points_per_decade=3,
-                          tolerance=0.02),
-        solver=SolverSpec(steps_per_cycle=settings.steps_per_cycle, tol=1e-8,
-                          steady_tol=1e-4),
-    )
-    return study.replace(**changes)
+    """The demo's study at the base point alone (no parameter grid)."""
+    return _demo_study(settings, grid=GridSpec(), **changes)
 
 
 def fig5_study(settings: DemoSettings) -> Study:
@@ -80,8 +74,8 @@ def fig5_study(settings: DemoSettings) -> Study:
 
 
 def fig6_study(settings: DemoSettings) -> Study:
-    paper = Study.paper()
-    return _base_study(settings, name="demo-fig6", grid=paper.grid)
+    """The twelve parameter points of the paper's Fig. 6."""
+    return _demo_study(settings, name="demo-fig6")
 
 
 def base_case_figures(study: Study, directory, omega: float = BASE_OMEGA,
@@ -136,7 +130,7 @@ def run_demo(output="viscorough-demo", settings: Optional[DemoSettings] = None,
     started = time.perf_counter()
     timing = {}
 
-    base = _base_study(settings).replace(**{
+    base = _base_study(settings, **{
         "profile.scales": settings.base_scales,
         "profile.points_per_min_wavelength": settings.base_points_per_wavelength,
     })
