@@ -157,9 +157,9 @@ class CycleRunner {
                              previous_cycle_warm_start ? steps_per_cycle : 0)),
         steps_per_cycle_(steps_per_cycle),
         time_step_(cycle_period() / steps_per_cycle) {
-    stepper_.reset(start, Control::mean_gap, prescribed_gap(0.0));
+    stepper_.reset(start, Control::separation, prescribed_gap(0.0));
     const viscorough::StepRecord first =
-        stepper_.step(0.0, Control::mean_gap, prescribed_gap(0.0));
+        stepper_.step(0.0, Control::separation, prescribed_gap(0.0));
     previous_power_ = -first.load * prescribed_gap_rate(0.0);
   }
 
@@ -167,7 +167,7 @@ class CycleRunner {
     ++step_index_;
     const double time = time_step_ * static_cast<double>(step_index_);
     const viscorough::StepRecord record =
-        stepper_.step(time, Control::mean_gap, prescribed_gap(time));
+        stepper_.step(time, Control::separation, prescribed_gap(time));
     const double power = -record.load * prescribed_gap_rate(time);
     work_ += 0.5 * (power + previous_power_) * time_step_;
     previous_power_ = power;
@@ -221,7 +221,7 @@ bool steady(const std::vector<double>& works, double tolerance) {
 
 viscorough::StepperOptions default_options() {
   viscorough::StepperOptions options;  // the library's defaults (cg, recursive, linear)
-  options.solver_options.tolerance = kTolerance;
+  options.solver_options.tol = kTolerance;
   return options;
 }
 
@@ -244,14 +244,14 @@ void cold_solve(benchmark::State& state, std::size_t points, const char* solver_
   const RoughProfile& profile = profile_for(points);
   const viscorough::Kernel kernel(points, profile.length, kPoissonRatio);
   viscorough::SolverOptions options;
-  options.tolerance = kTolerance;
+  options.tol = kTolerance;
   auto solver =
       viscorough::make_solver(viscorough::parse_solver(solver_name), kernel, options);
   viscorough::ContactSolution solution;
   double iterations = 0.0;
   for (auto _ : state) {
     solution.pressure = Vector::Zero(profile.heights.size());
-    solver->solve(profile.heights, 1.0 / kRubberyModulus, Control::mean_gap,
+    solver->solve(profile.heights, 1.0 / kRubberyModulus, Control::separation,
                   kMeanGap * kHeightRms, solution);
     iterations += solution.iterations;
   }

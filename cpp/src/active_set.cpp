@@ -52,8 +52,8 @@ void ActiveSetSolver::solve(const Vector& heights, double compliance, Control co
       g = compliance * displacement - heights;
       g.array() += s;
       const double res = residual(heights, p, g, s);
-      if (res <= options_.tolerance) {
-        solution.mean_gap = s;
+      if (res <= options_.tol) {
+        solution.separation = s;
         solution.load = a * p.sum();
         solution.iterations = iteration;
         solution.residual = res;
@@ -94,9 +94,9 @@ void ActiveSetSolver::solve(const Vector& heights, double compliance, Control co
   // Negative pressures are gone once the set is stable; clean round-off zeros.
   p = p.cwiseMax(0.0);
   const double res = residual(heights, p, g, s);
-  if (!(res <= options_.tolerance)) fail("active-set", res, iteration);
+  if (!(res <= options_.tol)) fail("active-set", res, iteration);
 
-  solution.mean_gap = s;
+  solution.separation = s;
   solution.load = a * p.sum();
   solution.iterations = iteration + 1;
   solution.residual = res;

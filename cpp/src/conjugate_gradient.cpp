@@ -69,7 +69,7 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
     // residual() from the split gradient: free (p > 0) plus chopped (g < 0).
     scaled_residual = std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(n));
     if (scale > 0.0) scaled_residual /= scale;
-    if (scaled_residual <= options_.tolerance) {
+    if (scaled_residual <= options_.tol) {
       if (since_exact == 0) break;
       // Converged on an updated gap: confirm on an exact one.
       exact_gap(heights, compliance, separation, solution);
@@ -111,7 +111,7 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
     chopped_norm2 = split_gradient(solution, free_norm2);
     pending = Direction::restart;
   }
-  solution.mean_gap = separation;
+  solution.separation = separation;
   solution.iterations = iteration;
   solution.residual = scaled_residual;
 }
@@ -248,7 +248,7 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
     g = -heights;
     const double separation = -g.minCoeff();
     g.array() += separation;
-    solution.mean_gap = separation;
+    solution.separation = separation;
     solution.iterations = 0;
     solution.residual = 0.0;
     return;
@@ -274,7 +274,7 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
     scaled_residual = std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(n));
     const double scale = gap_scale(heights, separation);
     if (scale > 0.0) scaled_residual /= scale;
-    if (scaled_residual <= options_.tolerance) {
+    if (scaled_residual <= options_.tol) {
       if (since_exact == 0) break;
       exact_unshifted_gap(heights, compliance, p);  // converged on an update: confirm
       since_exact = 0;
@@ -324,7 +324,7 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   }
   // Round-off of many zero-sum steps: the load as prescribed, to the last bit.
   p *= target_sum / p.sum();
-  solution.mean_gap = separation;
+  solution.separation = separation;
   solution.iterations = iteration;
   solution.residual = scaled_residual;
 }

@@ -9,7 +9,7 @@ namespace viscorough {
 
 ContactSolver::ContactSolver(const Kernel& kernel, SolverOptions options)
     : kernel_(kernel), options_(options) {
-  if (!(options.tolerance > 0.0)) {
+  if (!(options.tol > 0.0)) {
     throw std::invalid_argument("tol must be > 0");
   }
   if (options.max_iterations < 1) {
@@ -17,10 +17,10 @@ ContactSolver::ContactSolver(const Kernel& kernel, SolverOptions options)
   }
 }
 
-double ContactSolver::gap_scale(const Vector& heights, double mean_gap) {
+double ContactSolver::gap_scale(const Vector& heights, double separation) {
   const double height_rms =
       std::sqrt((heights.array() - heights.mean()).square().mean());
-  return std::max(height_rms, std::abs(mean_gap));
+  return std::max(height_rms, std::abs(separation));
 }
 
 double ContactSolver::residual_scaled(const Vector& pressure, const Vector& gap,
@@ -41,15 +41,14 @@ double ContactSolver::residual_scaled(const Vector& pressure, const Vector& gap,
 }
 
 double ContactSolver::residual(const Vector& heights, const Vector& pressure,
-                               const Vector& gap, double mean_gap) {
-  return residual_scaled(pressure, gap, gap_scale(heights, mean_gap));
+                               const Vector& gap, double separation) {
+  return residual_scaled(pressure, gap, gap_scale(heights, separation));
 }
 
 void ContactSolver::fail(const char* solver_name, double residual, int iterations) const {
   std::ostringstream message;
   message << solver_name << " contact solve did not converge: residual " << residual
-          << " > tol " << options_.tolerance << " after " << iterations
-          << " iterations";
+          << " > tol " << options_.tol << " after " << iterations << " iterations";
   throw ConvergenceError(message.str(), residual, iterations);
 }
 

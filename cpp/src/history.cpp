@@ -18,10 +18,10 @@ History::History(const Material& material, Eigen::Index size, Scheme scheme)
   material_.validate();
 }
 
-double History::increment_weight(double time_step, double relaxation_time) const {
+double History::increment_weight(double time_step, double tau) const {
   if (scheme_ == Scheme::paper || time_step <= 0.0) return 1.0;
   // (tau/dt)(1 - exp(-dt/tau)): exact integral of a linear ramp against exp.
-  const double ratio = time_step / relaxation_time;
+  const double ratio = time_step / tau;
   return -std::expm1(-ratio) / ratio;
 }
 
@@ -49,10 +49,10 @@ void RecursiveHistory::reset(const Vector& previous_pressure) {
 
 double RecursiveHistory::prepare(double time_step, Vector& known_part) {
   // q_m^a = d_m q_m^(a-1) + g_m (p^a - p^(a-1));  w = p/E0 - sum_m C_m q_m^a.
-  double compliance = 1.0 / material_.rubbery_modulus;
+  double compliance = 1.0 / material_.E0;
   known_part.setZero(size_);
   for (std::size_t m = 0; m < material_.terms(); ++m) {
-    const double tau = material_.relaxation_times[m];
+    const double tau = material_.times[m];
     const double coefficient = material_.creep_coefficients[m];
     decay_[m] = std::exp(-time_step / tau);
     weight_[m] = increment_weight(time_step, tau);
@@ -106,9 +106,9 @@ void FullSumHistory::reset(const Vector& previous_pressure) {
 // Creep weight of the increment of step k seen at time `now`: J(now - t_k) for
 // the paper's scheme, its average over step k for the linear one.
 double FullSumHistory::step_weight(std::size_t step, double now) const {
-  double weight = 1.0 / material_.rubbery_modulus;
+  double weight = 1.0 / material_.E0;
   for (std::size_t m = 0; m < material_.terms(); ++m) {
-    const double tau = material_.relaxation_times[m];
+    const double tau = material_.times[m];
     weight -= material_.creep_coefficients[m] * increment_weight(step_sizes_[step], tau) *
               std::exp(-(now - step_times_[step]) / tau);
   }
@@ -119,14 +119,14 @@ double FullSumHistory::prepare(double time_step, Vector& known_part) {
   pending_step_ = time_step;
   pending_time_ = step_times_.empty() ? 0.0 : step_times_.back() + time_step;
   // The relaxed past contributes J(inf) = 1/E0 per unit pressure.
-  known_part = ancient_pressure_ / material_.rubbery_modulus;
+  known_part = ancient_pressure_ / material_.E0;
   for (std::size_t k = 0; k < increments_.size(); ++k) {
     known_part.noalias() += step_weight(k, pending_time_) * increments_[k];
   }
-  double compliance = 1.0 / material_.rubbery_modulus;
+  double compliance = 1.0 / material_.E0;
   for (std::size_t m = 0; m < material_.terms(); ++m) {
     compliance -= material_.creep_coefficients[m] *
-                  increment_weight(time_step, material_.relaxation_times[m]);
+                  increment_weight(time_step, material_.times[m]);
   }
   known_part.noalias() -= compliance * previous_pressure_;
   return compliance;

@@ -6,9 +6,9 @@
 
 namespace viscorough {
 
-Kernel::Kernel(std::size_t size, double length, double poisson_ratio,
+Kernel::Kernel(std::size_t size, double length, double nu,
                std::vector<double> boundary_factor)
-    : size_(size), length_(length), poisson_ratio_(poisson_ratio) {
+    : size_(size), length_(length), nu_(nu) {
   if (size < 8) {
     std::ostringstream message;
     message << "Kernel: size (number of points) must be >= 8, got " << size;
@@ -17,8 +17,8 @@ Kernel::Kernel(std::size_t size, double length, double poisson_ratio,
   if (!(length > 0.0) || !std::isfinite(length)) {
     throw std::invalid_argument("Kernel: length must be finite and > 0");
   }
-  if (!(poisson_ratio > -1.0 && poisson_ratio <= 0.5)) {
-    throw std::invalid_argument("Kernel: poisson_ratio must lie in (-1, 0.5]");
+  if (!(nu > -1.0 && nu <= 0.5)) {
+    throw std::invalid_argument("Kernel: nu must lie in (-1, 0.5]");
   }
   const std::size_t modes = size / 2 + 1;
   if (!boundary_factor.empty() && boundary_factor.size() != modes) {
@@ -33,7 +33,7 @@ Kernel::Kernel(std::size_t size, double length, double poisson_ratio,
     const double half_angle = 0.5 * q * a;
     const double sinc = std::sin(half_angle) / half_angle;
     const double factor = boundary_factor.empty() ? 1.0 : boundary_factor[k];
-    coefficients_[k] = 2.0 * (1.0 - poisson_ratio * poisson_ratio) * factor / q * sinc;
+    coefficients_[k] = 2.0 * (1.0 - nu * nu) * factor / q * sinc;
   }
 
   // Unit pressure on element 0 gives the first column of the circulant matrix.

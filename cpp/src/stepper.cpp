@@ -18,7 +18,7 @@ Stepper::Stepper(const Vector& heights, double length, const Material& material,
     : heights_(heights),
       material_(material),
       options_(std::move(options)),
-      kernel_(static_cast<std::size_t>(heights.size()), length, material.poisson_ratio,
+      kernel_(static_cast<std::size_t>(heights.size()), length, material.nu,
               options_.boundary_factor) {
   material_.validate();
   if (!heights_.allFinite()) {
@@ -42,8 +42,7 @@ void Stepper::reset(Start start, Control control, double initial_value) {
   const Eigen::Index n = heights_.size();
   solution_.pressure = Vector::Zero(n);
   if (start == Start::relaxed) {
-    solver_->solve(heights_, 1.0 / material_.rubbery_modulus, control, initial_value,
-                   solution_);
+    solver_->solve(heights_, 1.0 / material_.E0, control, initial_value, solution_);
   }
   history_->reset(solution_.pressure);
   older_pressure_ = solution_.pressure;
@@ -99,7 +98,7 @@ StepRecord Stepper::step(double time, Control control, double value) {
 
   StepRecord record;
   record.time = time;
-  record.mean_gap = solution_.mean_gap;
+  record.separation = solution_.separation;
   record.load = solution_.load;
   const double element_width = kernel_.element_width();
   record.contact_area =
@@ -195,7 +194,7 @@ RunRecord Stepper::run(const std::vector<double>& times, Control control,
   RunRecord record;
   const std::size_t count = times.size();
   record.time.reserve(count);
-  record.mean_gap.reserve(count);
+  record.separation.reserve(count);
   record.load.reserve(count);
   record.contact_area.reserve(count);
   record.residual.reserve(count);
@@ -204,7 +203,7 @@ RunRecord Stepper::run(const std::vector<double>& times, Control control,
   for (std::size_t k = 0; k < count; ++k) {
     const StepRecord step_record = step(times[k], control, values[k]);
     record.time.push_back(step_record.time);
-    record.mean_gap.push_back(step_record.mean_gap);
+    record.separation.push_back(step_record.separation);
     record.load.push_back(step_record.load);
     record.contact_area.push_back(step_record.contact_area);
     record.residual.push_back(step_record.residual);

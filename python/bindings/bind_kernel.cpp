@@ -10,8 +10,8 @@ namespace viscorough::python {
 
 void bind_kernel(py::module_& module) {
   py::class_<Kernel>(module, "Kernel")
-      .def(py::init<std::size_t, double, double, std::vector<double>>(), py::arg("size"),
-           py::arg("length"), py::arg("poisson_ratio"),
+      .def(py::init<std::size_t, double, double, std::vector<double>>(),
+           py::arg("size"), py::arg("length"), py::arg("nu"),
            py::arg("boundary_factor") = std::vector<double>{})
       .def_property_readonly("size", &Kernel::size)
       .def_property_readonly("length", &Kernel::length)

@@ -9,21 +9,20 @@ namespace viscorough::python {
 
 void bind_material(py::module_& module) {
   py::class_<Material>(module, "Material")
-      .def(py::init([](double rubbery_modulus, std::vector<double> creep_coefficients,
-                       std::vector<double> relaxation_times, double poisson_ratio) {
-             Material material{rubbery_modulus, std::move(creep_coefficients),
-                               std::move(relaxation_times), poisson_ratio};
+      .def(py::init([](double E0, std::vector<double> creep_coefficients,
+                       std::vector<double> times, double nu) {
+             Material material{E0, std::move(creep_coefficients), std::move(times), nu};
              material.validate();
              return material;
            }),
-           py::arg("rubbery_modulus"), py::arg("creep_coefficients"),
-           py::arg("relaxation_times"), py::arg("poisson_ratio"))
-      .def_readonly("rubbery_modulus", &Material::rubbery_modulus)
+           py::arg("E0"), py::arg("creep_coefficients"), py::arg("times"),
+           py::arg("nu"))
+      .def_readonly("E0", &Material::E0)
       .def_readonly("creep_coefficients", &Material::creep_coefficients)
-      .def_readonly("relaxation_times", &Material::relaxation_times)
-      .def_readonly("poisson_ratio", &Material::poisson_ratio)
+      .def_readonly("times", &Material::times)
+      .def_readonly("nu", &Material::nu)
       .def("creep", &Material::creep, py::arg("time"))
-      .def_property_readonly("glassy_modulus", &Material::glassy_modulus);
+      .def_property_readonly("E_inf", &Material::E_inf);
 }
 
 }  // namespace viscorough::python

@@ -27,27 +27,36 @@ void bind_solvers(py::module_& module) {
   });
 
   py::enum_<Control>(module, "Control")
-      .value("mean_gap", Control::mean_gap)
+      .value("separation", Control::separation)
       .value("load", Control::load);
 
   py::class_<SolverOptions>(module, "SolverOptions")
-      .def(py::init([](double tolerance, int max_iterations,
-                       const std::string& preconditioner) {
-             return SolverOptions{tolerance, max_iterations,
-                                  parse_preconditioner(preconditioner)};
-           }),
-           py::arg("tolerance") = 1e-10, py::arg("max_iterations") = 20000,
+      .def(py::init(
+               [](double tol, int max_iterations, const std::string& preconditioner) {
+                 return SolverOptions{tol, max_iterations,
+                                      parse_preconditioner(preconditioner)};
+               }),
+           py::arg("tol") = 1e-10, py::arg("max_iterations") = 20000,
            py::arg("preconditioner") = "patch")
-      .def_readwrite("tolerance", &SolverOptions::tolerance)
+      .def_readwrite("tol", &SolverOptions::tol)
       .def_readwrite("max_iterations", &SolverOptions::max_iterations);
+
+  // The solution of one step problem, as solve_contact returns it.
+  py::class_<ContactSolution>(module, "ContactSolution")
+      .def_readonly("pressure", &ContactSolution::pressure)
+      .def_readonly("gap", &ContactSolution::gap)
+      .def_readonly("separation", &ContactSolution::separation)
+      .def_readonly("load", &ContactSolution::load)
+      .def_readonly("iterations", &ContactSolution::iterations)
+      .def_readonly("residual", &ContactSolution::residual);
 
   // One-shot elastic solve: p >= 0, g = s - h + c G p >= 0, p g = 0.
   module.def(
       "solve_contact",
-      [](const Vector& heights, double length, double poisson_ratio, double compliance,
+      [](const Vector& heights, double length, double nu, double compliance,
          Control control, double value, const std::string& solver_name,
          const SolverOptions& options, const Vector& initial_pressure) {
-        Kernel kernel(static_cast<std::size_t>(heights.size()), length, poisson_ratio);
+        Kernel kernel(static_cast<std::size_t>(heights.size()), length, nu);
         auto solver = make_solver(parse_solver(solver_name), kernel, options);
         ContactSolution solution;
         solution.pressure = initial_pressure.size() == heights.size()
@@ -57,18 +66,11 @@ void bind_solvers(py::module_& module) {
           py::gil_scoped_release release;
           solver->solve(heights, compliance, control, value, solution);
         }
-        py::dict result;
-        result["pressure"] = solution.pressure;
-        result["gap"] = solution.gap;
-        result["mean_gap"] = solution.mean_gap;
-        result["load"] = solution.load;
-        result["iterations"] = solution.iterations;
-        result["residual"] = solution.residual;
-        return result;
+        return solution;
       },
-      py::arg("heights"), py::arg("length"), py::arg("poisson_ratio"),
-      py::arg("compliance"), py::arg("control"), py::arg("value"), py::arg("solver"),
-      py::arg("options"), py::arg("initial_pressure") = Vector());
+      py::arg("heights"), py::arg("length"), py::arg("nu"), py::arg("compliance"),
+      py::arg("control"), py::arg("value"), py::arg("solver"), py::arg("options"),
+      py::arg("initial_pressure") = Vector());
 }
 
 }  // namespace viscorough::python

@@ -10,6 +10,15 @@ namespace py = pybind11;
 namespace viscorough::python {
 
 namespace {
+/// Stepper::run's RunRecord as numpy arrays, made once (the C++ record holds
+/// std::vectors; attributes that converted on every access would copy each time).
+struct RunArrays {
+  py::array_t<double> time, separation, load, contact_area, residual;
+  py::array_t<int> iterations;
+  py::array_t<std::size_t> field_steps;
+  py::array_t<double> pressure, displacement;  // (kept fields, N)
+};
+
 template <typename T>
 py::array_t<T> to_array(const std::vector<T>& values) {
   return py::array_t<T>(static_cast<py::ssize_t>(values.size()), values.data());
@@ -32,6 +41,17 @@ void bind_stepper(py::module_& module) {
   py::enum_<Scheme>(module, "Scheme")
       .value("paper", Scheme::paper)
       .value("linear", Scheme::linear);
+
+  py::class_<RunArrays>(module, "RunRecord")
+      .def_readonly("time", &RunArrays::time)
+      .def_readonly("separation", &RunArrays::separation)
+      .def_readonly("load", &RunArrays::load)
+      .def_readonly("contact_area", &RunArrays::contact_area)
+      .def_readonly("residual", &RunArrays::residual)
+      .def_readonly("iterations", &RunArrays::iterations)
+      .def_readonly("field_steps", &RunArrays::field_steps)
+      .def_readonly("pressure", &RunArrays::pressure)
+      .def_readonly("displacement", &RunArrays::displacement);
 
   py::class_<Stepper>(module, "Stepper")
       .def(py::init([](const Vector& heights, double length, const Material& material,
@@ -62,17 +82,12 @@ void bind_stepper(py::module_& module) {
               record = stepper.run(times, control, values, keep);
             }
             const py::ssize_t size = static_cast<py::ssize_t>(stepper.kernel().size());
-            py::dict result;
-            result["time"] = to_array(record.time);
-            result["mean_gap"] = to_array(record.mean_gap);
-            result["load"] = to_array(record.load);
-            result["contact_area"] = to_array(record.contact_area);
-            result["residual"] = to_array(record.residual);
-            result["iterations"] = to_array(record.iterations);
-            result["field_steps"] = to_array(record.field_steps);
-            result["pressure"] = stack(record.pressure, size);
-            result["displacement"] = stack(record.displacement, size);
-            return result;
+            return RunArrays{
+                to_array(record.time),           to_array(record.separation),
+                to_array(record.load),           to_array(record.contact_area),
+                to_array(record.residual),       to_array(record.iterations),
+                to_array(record.field_steps),    stack(record.pressure, size),
+                stack(record.displacement, size)};
           },
           py::arg("times"), py::arg("control"), py::arg("values"),
           py::arg("keep") = std::vector<std::size_t>{})

@@ -495,31 +495,19 @@ class _Backend:
     """What a run needs from where its cases run.
 
     connected(): a context inside which the backend can run cases (for a Dask
-    scheduler address, a client connected on entry and closed on exit); the
-    methods below are for use inside it, with `count` the cases to compute.
-    check_memory refuses (ExecutionError) a study too large before any case
-    starts; where names the place for the progress line; cases yields a
+    scheduler address, a client connected on entry and closed on exit). Inside
+    it, for `count` cases to compute: check_memory(study, count) refuses
+    (ExecutionError) a study too large before any case starts; where(count)
+    names the place for the progress line; cases(study, cases) yields a
     CaseResult or CaseFailure for each case as it finishes.
     """
 
     def connected(self) -> ContextManager["_Backend"]:
         return contextlib.nullcontext(self)
 
-    def check_memory(self, study: Study, count: int) -> None:
-        raise NotImplementedError
-
-    def where(self, count: int) -> str:
-        raise NotImplementedError
-
-    def cases(self, study: Study, cases: List[Case]) -> Iterator:
-        raise NotImplementedError
-
 
 class _Local(_Backend):
     """Cases run on this machine, processes(count) of them at once."""
-
-    def processes(self, count: int) -> int:
-        raise NotImplementedError
 
     def check_memory(self, study: Study, count: int) -> None:
         _check_local_memory(study, self.processes(count))

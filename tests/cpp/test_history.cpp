@@ -34,10 +34,10 @@ constexpr Eigen::Index kSize = 6;
 Material material_with_terms(int terms) {
   if (terms == 1) return viscorough::standard_linear_solid(1.0e6, 1.0e7, 0.1, 0.5);
   Material material;
-  material.rubbery_modulus = terms == 0 ? 2.0e6 : 1.0e6;
+  material.E0 = terms == 0 ? 2.0e6 : 1.0e6;
   if (terms == 3) {
     material.creep_coefficients = {2.0e-7, 3.0e-7, 4.0e-7};
-    material.relaxation_times = {0.01, 0.1, 1.0};
+    material.times = {0.01, 0.1, 1.0};
   }
   material.validate();
   return material;
@@ -45,9 +45,9 @@ Material material_with_terms(int terms) {
 
 // J(t) = 1/E0 - sum C_m exp(-t / tau_m), written out from DESIGN.md section 1.
 long double creep(const Material& m, long double t) {
-  long double value = 1.0L / m.rubbery_modulus;
+  long double value = 1.0L / m.E0;
   for (std::size_t i = 0; i < m.terms(); ++i) {
-    value -= m.creep_coefficients[i] * std::exp(-t / m.relaxation_times[i]);
+    value -= m.creep_coefficients[i] * std::exp(-t / m.times[i]);
   }
   return value;
 }
@@ -58,9 +58,9 @@ long double creep(const Material& m, long double t) {
 long double increment_weight(const Material& m, Scheme scheme, long double now,
                              long double step_time, long double step_size) {
   if (scheme == Scheme::paper || step_size == 0.0L) return creep(m, now - step_time);
-  long double value = 1.0L / m.rubbery_modulus;
+  long double value = 1.0L / m.E0;
   for (std::size_t i = 0; i < m.terms(); ++i) {
-    const long double tau = m.relaxation_times[i];
+    const long double tau = m.times[i];
     // (1/dt) int_{t_k - dt}^{t_k} exp(-(now - t')/tau) dt'
     value -= m.creep_coefficients[i] * tau / step_size *
              (std::exp(-(now - step_time) / tau) -
@@ -140,7 +140,7 @@ TEST_P(HistoryAgreement, RecursionEqualsFullSumAndEquation14) {
     // Eq. 14 literally: the ancient pressure has relaxed (weight 1/E0).
     Vector w_literal(kSize);
     for (Eigen::Index i = 0; i < kSize; ++i) {
-      long double sum = ancient[i] / static_cast<long double>(material.rubbery_modulus);
+      long double sum = ancient[i] / static_cast<long double>(material.E0);
       for (std::size_t j = 0; j < increments.size(); ++j) {
         sum += increment_weight(material, param.scheme, now, times[j], sizes[j]) *
                increments[j][i];
@@ -148,7 +148,7 @@ TEST_P(HistoryAgreement, RecursionEqualsFullSumAndEquation14) {
       w_literal[i] = static_cast<double>(sum);
     }
     // Errors relative to the size of w, max p / E0.
-    const double scale = 1.0e5 / material.rubbery_modulus;
+    const double scale = 1.0e5 / material.E0;
     worst_pair =
         worst_of(worst_pair, (w_recursive - w_full).cwiseAbs().maxCoeff() / scale);
     worst_literal = worst_of(worst_literal,
@@ -207,9 +207,8 @@ TEST(History, ElasticMaterialHasComplianceOneOverE0AndNoMemory) {
       for (int k = 0; k < 20; ++k) {
         Vector b(kSize);
         const double c = history->prepare(k == 0 ? 0.0 : 0.01 * (k + 1), b);
-        EXPECT_EQ(c, 1.0 / material.rubbery_modulus);
-        worst =
-            worst_of(worst, b.cwiseAbs().maxCoeff() * material.rubbery_modulus / 1.0e5);
+        EXPECT_EQ(c, 1.0 / material.E0);
+        worst = worst_of(worst, b.cwiseAbs().maxCoeff() * material.E0 / 1.0e5);
         history->commit(Vector::LinSpaced(kSize, 0.0, 1.0e5) * (1.0 + 0.1 * k));
       }
       report("M=0: |b| E0 / max p, " + scheme_name(scheme), worst);
@@ -287,9 +286,9 @@ TEST(History, HeldPressureCreepsToRelaxedCompliance) {
         worst = worst_of(worst, (w - expected_ratio * p0).cwiseAbs().maxCoeff() /
                                     (expected_ratio * p0.maxCoeff()));
       }
-      ASSERT_GT(t, 40.0 * material.relaxation_times.back());
+      ASSERT_GT(t, 40.0 * material.times.back());
       const double relaxed_error =
-          (w * material.rubbery_modulus - p0).cwiseAbs().maxCoeff() / p0.maxCoeff();
+          (w * material.E0 - p0).cwiseAbs().maxCoeff() / p0.maxCoeff();
       report("held pressure vs p0 J(t), " + scheme_name(scheme), worst);
       report("held pressure vs p0 / E0 at t > 40 tau, " + scheme_name(scheme),
              relaxed_error);
@@ -313,9 +312,8 @@ TEST(History, RelaxedStartStaysRelaxedThenCreepsAfterAJump) {
       double worst = 0.0;
       for (int k = 0; k < 10; ++k) {
         const Vector w = advance(*history, k == 0 ? 0.0 : 0.03, p0);
-        worst =
-            worst_of(worst, (w * material.rubbery_modulus - p0).cwiseAbs().maxCoeff() /
-                                p0.maxCoeff());
+        worst = worst_of(worst,
+                         (w * material.E0 - p0).cwiseAbs().maxCoeff() / p0.maxCoeff());
       }
       double since_jump = 0.0;
       for (int k = 0; k < 20; ++k) {
@@ -323,7 +321,7 @@ TEST(History, RelaxedStartStaysRelaxedThenCreepsAfterAJump) {
         since_jump += dt;
         const Vector w = advance(*history, dt, p1);
         const Vector expected =
-            p0 / material.rubbery_modulus +
+            p0 / material.E0 +
             static_cast<double>(creep(material, since_jump)) * (p1 - p0);
         worst = worst_of(worst, (w - expected).cwiseAbs().maxCoeff() /
                                     expected.cwiseAbs().maxCoeff());
@@ -349,9 +347,9 @@ TEST(History, LinearSchemeIsExactForARamp) {
       const double dt = 0.002 * (1 + k % 7) * (1 + k / 10);
       t += dt;
       const Vector w = advance(*history, dt, Vector::Constant(kSize, rate * t));
-      long double expected = t / material.rubbery_modulus;
+      long double expected = t / material.E0;
       for (std::size_t m = 0; m < material.terms(); ++m) {
-        const double tau = material.relaxation_times[m];
+        const double tau = material.times[m];
         expected -= material.creep_coefficients[m] * tau * -std::expm1(-t / tau);
       }
       expected *= rate;
@@ -370,9 +368,9 @@ TEST(History, LinearSchemeIsExactForARamp) {
 TEST(History, ConvergenceOrderOfBothSchemes) {
   const Material material = material_with_terms(1);
   const double omega = 2.0 * M_PI / 0.3, end = 0.45, p0 = 1.0e5;
-  double exact = std::sin(omega * end) / material.rubbery_modulus;
+  double exact = std::sin(omega * end) / material.E0;
   for (std::size_t m = 0; m < material.terms(); ++m) {
-    const double a = 1.0 / material.relaxation_times[m];
+    const double a = 1.0 / material.times[m];
     exact -= material.creep_coefficients[m] * omega *
              (a * std::cos(omega * end) + omega * std::sin(omega * end) -
               a * std::exp(-a * end)) /

@@ -23,12 +23,11 @@ constexpr double kPoisson = 0.3;
 
 // DESIGN.md section 2: G_k = 2 (1 - nu^2) / |q_k| sinc(q_k a / 2), G_0 = 0.
 double closed_form_coefficient(std::size_t k, std::size_t size, double length,
-                               double poisson_ratio) {
+                               double nu) {
   if (k == 0) return 0.0;
   const double q = 2.0 * M_PI * static_cast<double>(k) / length;
   const double half_angle = 0.5 * q * length / static_cast<double>(size);
-  return 2.0 * (1.0 - poisson_ratio * poisson_ratio) / q * std::sin(half_angle) /
-         half_angle;
+  return 2.0 * (1.0 - nu * nu) / q * std::sin(half_angle) / half_angle;
 }
 
 Vector random_vector(Eigen::Index size, unsigned seed) {

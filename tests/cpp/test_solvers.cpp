@@ -33,7 +33,7 @@ const double kFullContactPressure =
 
 SolverOptions tight_options() {
   SolverOptions options;
-  options.tolerance = 1e-12;
+  options.tol = 1e-12;
   return options;
 }
 
@@ -67,11 +67,11 @@ TEST_P(SolverTest, WestergaardUnderMeanGapControl) {
     double worst_load = 0.0, worst_width = 0.0;
     for (double gap_ratio : {0.2, 0.5, 0.8}) {
       const ContactSolution solution =
-          solve(*solver, heights, Control::mean_gap, gap_ratio * kAmplitude);
+          solve(*solver, heights, Control::separation, gap_ratio * kAmplitude);
       const double fraction = viscorough_test::westergaard_load_fraction(gap_ratio);
       const double load = fraction * kFullContactPressure * kLength;
       const double width = 2.0 * kLength / M_PI * std::asin(std::sqrt(fraction));
-      EXPECT_EQ(solution.mean_gap, gap_ratio * kAmplitude);
+      EXPECT_EQ(solution.separation, gap_ratio * kAmplitude);
       worst_load = worst_of(worst_load, std::abs(solution.load / load - 1.0));
       worst_width =
           worst_of(worst_width, std::abs(contact_area(kernel, solution) - width) /
@@ -98,7 +98,7 @@ TEST_P(SolverTest, NoContactAboveTheHighestPoint) {
                                         tight_options());
   const Vector heights = viscorough_test::rough_profile(64, 5u, 1, 8, 0.7) * 1.0e-6;
   const double separation = 1.001 * heights.maxCoeff();
-  ContactSolution solution = solve(*solver, heights, Control::mean_gap, separation);
+  ContactSolution solution = solve(*solver, heights, Control::separation, separation);
   EXPECT_EQ(solution.pressure.cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ(solution.load, 0.0);
   EXPECT_LT(
@@ -117,14 +117,14 @@ TEST_P(SolverTest, SolutionSatisfiesComplementarity) {
   auto solver =
       viscorough::make_solver(viscorough::parse_solver(GetParam()), kernel, options);
   const Vector heights = viscorough_test::rough_profile(n, 42u, 2, 32, 0.6) * 1.0e-6;
-  double mean_gap_load = 0.0;
-  for (Control control : {Control::mean_gap, Control::load}) {
+  double separation_load = 0.0;
+  for (Control control : {Control::separation, Control::load}) {
     // s = 0.5 h_rms, then the load that this mean gap carried.
-    const double value = control == Control::mean_gap ? 0.5e-6 : mean_gap_load;
+    const double value = control == Control::separation ? 0.5e-6 : separation_load;
     const ContactSolution solution = solve(*solver, heights, control, value);
     const Vector& p = solution.pressure;
     const Vector& g = solution.gap;
-    const double s = solution.mean_gap;
+    const double s = solution.separation;
     const double count = static_cast<double>((p.array() > 0.0).count());
     ASSERT_GT(count, 0.1 * n);
     ASSERT_LT(count, 0.9 * n);
@@ -142,8 +142,7 @@ TEST_P(SolverTest, SolutionSatisfiesComplementarity) {
     const double gap_scale = std::max(height_rms, std::abs(s));
     const double consistency = (g - expected_gap).cwiseAbs().maxCoeff() / gap_scale;
     // The residual is an rms: no single element can exceed sqrt(N) times it.
-    const double bound =
-        options.tolerance * std::sqrt(static_cast<double>(n)) * gap_scale;
+    const double bound = options.tol * std::sqrt(static_cast<double>(n)) * gap_scale;
     double worst_contact_gap = 0.0;
     for (Eigen::Index i = 0; i < n; ++i) {
       if (p[i] > 0.0) worst_contact_gap = worst_of(worst_contact_gap, std::abs(g[i]));
@@ -160,9 +159,9 @@ TEST_P(SolverTest, SolutionSatisfiesComplementarity) {
     // contact set |g| was 1.4e-12 (cg, mean gap), 5.2e-12 (cg, load), 5.3e-16
     // (active set) of the gap scale, below the sqrt(N) tol bound of 1.6e-11.
     EXPECT_LT(consistency, 1e-12) << label;
-    EXPECT_LE(solution.residual, options.tolerance) << label;
+    EXPECT_LE(solution.residual, options.tol) << label;
     EXPECT_NEAR(solution.residual, ContactSolver::residual(heights, p, g, s),
-                1e-3 * options.tolerance)
+                1e-3 * options.tol)
         << label;
     EXPECT_NEAR(solution.load, kernel.element_width() * p.sum(), 1e-14 * solution.load)
         << label;
@@ -170,7 +169,7 @@ TEST_P(SolverTest, SolutionSatisfiesComplementarity) {
       EXPECT_NEAR(solution.load, value, 1e-12 * value) << label;
     } else {
       EXPECT_EQ(s, value) << label;
-      mean_gap_load = solution.load;
+      separation_load = solution.load;
     }
   }
 }
@@ -187,12 +186,12 @@ TEST_P(SolverTest, IterationCapRaisesConvergenceError) {
   ContactSolution solution;
   solution.pressure = Vector::Zero(n);
   try {
-    solver->solve(heights, 1.0 / kModulus, Control::mean_gap, 0.3e-6, solution);
+    solver->solve(heights, 1.0 / kModulus, Control::separation, 0.3e-6, solution);
     FAIL() << "expected ConvergenceError";
   } catch (const ConvergenceError& error) {
     report("residual after one iteration, " + GetParam(), error.residual());
     // Measured: 0.20 (cg) and 0.092 (active set), against tol = 1e-12.
-    EXPECT_GT(error.residual(), options.tolerance);
+    EXPECT_GT(error.residual(), options.tol);
     EXPECT_GE(error.iterations(), 1);
   }
 }
@@ -201,7 +200,7 @@ TEST_P(SolverTest, InvalidOptionsThrow) {
   const Kernel kernel(64, kLength, kPoisson);
   for (double tolerance : {0.0, -1e-6, std::nan("")}) {
     SolverOptions options;
-    options.tolerance = tolerance;
+    options.tol = tolerance;
     EXPECT_THROW(
         viscorough::make_solver(viscorough::parse_solver(GetParam()), kernel, options),
         std::invalid_argument)
@@ -237,7 +236,7 @@ void check_westergaard_under_load_control(const std::string& name) {
       const ContactSolution solution = solve(*solver, heights, Control::load, load);
       EXPECT_NEAR(solution.load, load, 1e-12 * load);
       const double expected = viscorough_test::westergaard_gap(fraction) * kAmplitude;
-      worst_gap = worst_of(worst_gap, std::abs(solution.mean_gap / expected - 1.0));
+      worst_gap = worst_of(worst_gap, std::abs(solution.separation / expected - 1.0));
     }
     const std::string label = name + " N=" + std::to_string(size);
     report("Westergaard mean-gap error under load control, " + label, worst_gap);
@@ -266,9 +265,9 @@ TEST(Solvers, ConjugateGradientAndActiveSetAgreeOnARoughProfile) {
   viscorough::ConjugateGradientSolver cg(kernel, tight_options());
   viscorough::ActiveSetSolver active_set(kernel, tight_options());
   for (double separation : {0.3e-6, 1.0e-6}) {
-    const ContactSolution by_cg = solve(cg, heights, Control::mean_gap, separation);
+    const ContactSolution by_cg = solve(cg, heights, Control::separation, separation);
     const ContactSolution by_set =
-        solve(active_set, heights, Control::mean_gap, separation);
+        solve(active_set, heights, Control::separation, separation);
     const double pressure_difference =
         viscorough_test::relative_max_difference(by_cg.pressure, by_set.pressure);
     const double load_difference = std::abs(by_cg.load / by_set.load - 1.0);
@@ -276,7 +275,7 @@ TEST(Solvers, ConjugateGradientAndActiveSetAgreeOnARoughProfile) {
         ((by_cg.pressure.array() > 0.0) != (by_set.pressure.array() > 0.0)).count());
     // Load control with the active set's load must give back its mean gap.
     const ContactSolution by_load = solve(cg, heights, Control::load, by_set.load);
-    const double gap_difference = std::abs(by_load.mean_gap / separation - 1.0);
+    const double gap_difference = std::abs(by_load.separation / separation - 1.0);
     const std::string label = "s = " + std::to_string(separation * 1e6) + " um";
     report("cg vs active set, max |dp| / max p, " + label, pressure_difference);
     report("cg vs active set, load, " + label, load_difference);
@@ -304,11 +303,11 @@ TEST(ActiveSetSolver, ConvergenceErrorResidualExceedsTolerance) {
   ContactSolution solution;
   solution.pressure = Vector::Zero(64);
   try {
-    solver.solve(heights, 1.0 / kModulus, Control::mean_gap, 0.7 * kAmplitude,
+    solver.solve(heights, 1.0 / kModulus, Control::separation, 0.7 * kAmplitude,
                  solution);
     SUCCEED() << "converged in one set update";
   } catch (const ConvergenceError& error) {
-    EXPECT_GT(error.residual(), options.tolerance);
+    EXPECT_GT(error.residual(), options.tol);
   }
 }
 

@@ -37,7 +37,7 @@ StepperOptions options_with(Scheme scheme, const std::string& history = "recursi
   StepperOptions options;
   options.scheme = scheme;
   options.history = viscorough::parse_history(history);
-  options.solver_options.tolerance = 1e-12;
+  options.solver_options.tol = 1e-12;
   return options;
 }
 
@@ -52,7 +52,7 @@ ContactSolution elastic_solution(const Vector& heights, double compliance,
   const viscorough::Kernel kernel(static_cast<std::size_t>(heights.size()), kLength,
                                   kPoisson);
   SolverOptions options;
-  options.tolerance = 1e-12;
+  options.tol = 1e-12;
   viscorough::ConjugateGradientSolver solver(kernel, options);
   ContactSolution solution;
   solution.pressure = Vector::Zero(heights.size());
@@ -81,15 +81,15 @@ TEST(Stepper, ElasticMaterialEqualsOneShotElasticSolveAtEveryStep) {
                                            0.5e-6, 1.0e-6, 0.2e-6};
   for (Scheme scheme : {Scheme::paper, Scheme::linear}) {
     Stepper stepper(heights, kLength, elastic, options_with(scheme));
-    stepper.reset(Start::virgin, Control::mean_gap, 0.0);
+    stepper.reset(Start::virgin, Control::separation, 0.0);
     double worst_load = 0.0, worst_pressure = 0.0, worst_displacement = 0.0;
     double worst_gap = 0.0;
     for (std::size_t k = 0; k < times.size(); ++k) {
       const StepRecord record =
-          stepper.step(times[k], Control::mean_gap, separations[k]);
+          stepper.step(times[k], Control::separation, separations[k]);
       expect_finite(stepper, times[k]);
-      const ContactSolution one_shot =
-          elastic_solution(heights, 1.0 / kRubbery, Control::mean_gap, separations[k]);
+      const ContactSolution one_shot = elastic_solution(
+          heights, 1.0 / kRubbery, Control::separation, separations[k]);
       worst_load = worst_of(worst_load, std::abs(record.load / one_shot.load - 1.0));
       worst_pressure =
           worst_of(worst_pressure, viscorough_test::relative_max_difference(
@@ -105,7 +105,7 @@ TEST(Stepper, ElasticMaterialEqualsOneShotElasticSolveAtEveryStep) {
           (separations[k] - heights.array()).matrix() + stepper.displacement();
       worst_gap = worst_of(
           worst_gap, (stepper.gap() - gap).cwiseAbs().maxCoeff() / 1.0e-6);  // of h_rms
-      EXPECT_EQ(record.mean_gap, separations[k]);
+      EXPECT_EQ(record.separation, separations[k]);
       EXPECT_EQ(record.contact_area,
                 stepper.kernel().element_width() *
                     static_cast<double>((one_shot.pressure.array() > 0.0).count()));
@@ -149,7 +149,7 @@ TEST(Stepper, LeeRadokForMonotonicIndentationWithPaperScheme) {
     const double dt = duration / steps;
     std::vector<double> unit_loads;  // P1(s_k)
     Stepper stepper(heights, kLength, material, options_with(Scheme::paper));
-    stepper.reset(Start::virgin, Control::mean_gap, 0.0);
+    stepper.reset(Start::virgin, Control::separation, 0.0);
     // Discrete relaxation function of the paper's scheme, from J alone.
     std::vector<double> relaxation;
     auto creep = [&](double t) {
@@ -168,12 +168,12 @@ TEST(Stepper, LeeRadokForMonotonicIndentationWithPaperScheme) {
       const double t = k * dt;
       const double separation = amplitude * (0.8 - 0.5 * t / duration);
       const ContactSolution unit =
-          elastic_solution(heights, 1.0, Control::mean_gap, separation);
+          elastic_solution(heights, 1.0, Control::separation, separation);
       unit_loads.push_back(unit.load);
       // Compared as element counts: areas are a x count, and a fused
       // multiply-add (-march=native) may round a x count - area to 1e-15 a.
       const Eigen::Index unit_count = (unit.pressure.array() > 0.0).count();
-      const StepRecord record = stepper.step(t, Control::mean_gap, separation);
+      const StepRecord record = stepper.step(t, Control::separation, separation);
       expect_finite(stepper, t);
 
       double discrete = 0.0, continuum = 0.0;
@@ -221,17 +221,17 @@ TEST(Stepper, HeldIndentationRelaxesAsRelaxationModulus) {
   const Material material =
       viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
   const ContactSolution unit =
-      elastic_solution(heights, 1.0, Control::mean_gap, separation);
+      elastic_solution(heights, 1.0, Control::separation, separation);
   const double duration = 3.0 * kTauR;
   const double expected = relaxation_modulus(duration) * unit.load;
   for (Scheme scheme : {Scheme::paper, Scheme::linear}) {
     std::vector<double> errors;
     for (int steps : {15, 30, 60}) {
       Stepper stepper(heights, kLength, material, options_with(scheme));
-      stepper.reset(Start::virgin, Control::mean_gap, 0.0);
+      stepper.reset(Start::virgin, Control::separation, 0.0);
       StepRecord record;
       for (int k = 0; k <= steps; ++k) {
-        record = stepper.step(duration * k / steps, Control::mean_gap, separation);
+        record = stepper.step(duration * k / steps, Control::separation, separation);
         expect_finite(stepper, record.time);
         EXPECT_EQ(record.contact_area,
                   stepper.kernel().element_width() *
@@ -264,13 +264,14 @@ TEST(Stepper, RelaxedStartHeldStaysAtRelaxedElasticSolution) {
       viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
   const double separation = 0.4e-6;
   const ContactSolution relaxed =
-      elastic_solution(heights, 1.0 / kRubbery, Control::mean_gap, separation);
+      elastic_solution(heights, 1.0 / kRubbery, Control::separation, separation);
   for (Scheme scheme : {Scheme::paper, Scheme::linear}) {
     Stepper stepper(heights, kLength, material, options_with(scheme));
-    stepper.reset(Start::relaxed, Control::mean_gap, separation);
+    stepper.reset(Start::relaxed, Control::separation, separation);
     double worst = 0.0;
     for (int k = 0; k < 10; ++k) {
-      const StepRecord record = stepper.step(0.003 * k, Control::mean_gap, separation);
+      const StepRecord record =
+          stepper.step(0.003 * k, Control::separation, separation);
       expect_finite(stepper, record.time);
       worst = worst_of(worst, std::abs(record.load / relaxed.load - 1.0));
     }
@@ -298,10 +299,10 @@ TEST(Stepper, RecursiveAndFullSumHistoriesGiveTheSameRun) {
   for (Scheme scheme : {Scheme::paper, Scheme::linear}) {
     Stepper recursive(heights, kLength, material, options_with(scheme, "recursive"));
     Stepper full_sum(heights, kLength, material, options_with(scheme, "full-sum"));
-    recursive.reset(Start::virgin, Control::mean_gap, 0.0);
-    full_sum.reset(Start::virgin, Control::mean_gap, 0.0);
-    const auto a = recursive.run(times, Control::mean_gap, separations, {39});
-    const auto b = full_sum.run(times, Control::mean_gap, separations, {39});
+    recursive.reset(Start::virgin, Control::separation, 0.0);
+    full_sum.reset(Start::virgin, Control::separation, 0.0);
+    const auto a = recursive.run(times, Control::separation, separations, {39});
+    const auto b = full_sum.run(times, Control::separation, separations, {39});
     double worst_load = 0.0;
     for (std::size_t k = 0; k < times.size(); ++k) {
       worst_load = worst_of(worst_load, std::abs(a.load[k] / b.load[k] - 1.0));
@@ -339,15 +340,15 @@ TEST(Stepper, PreviousCycleWarmStartGivesTheSameRunInFewerIterations) {
                                                            steps_per_cycle)));
   }
   StepperOptions extrapolating = options_with(Scheme::linear);
-  extrapolating.solver_options.tolerance = 1e-10;
+  extrapolating.solver_options.tol = 1e-10;
   StepperOptions periodic = extrapolating;
   periodic.warm_start_period = steps_per_cycle;
   Stepper plain(heights, kLength, material, extrapolating);
   Stepper cyclic(heights, kLength, material, periodic);
-  plain.reset(Start::relaxed, Control::mean_gap, separations[0]);
-  cyclic.reset(Start::relaxed, Control::mean_gap, separations[0]);
-  const auto a = plain.run(times, Control::mean_gap, separations, {});
-  const auto b = cyclic.run(times, Control::mean_gap, separations, {});
+  plain.reset(Start::relaxed, Control::separation, separations[0]);
+  cyclic.reset(Start::relaxed, Control::separation, separations[0]);
+  const auto a = plain.run(times, Control::separation, separations, {});
+  const auto b = cyclic.run(times, Control::separation, separations, {});
   double worst_load = 0.0;
   long last_cycle_plain = 0, last_cycle_cyclic = 0;
   for (std::size_t k = 0; k < times.size(); ++k) {
@@ -377,10 +378,10 @@ TEST(Stepper, StateCarriesTheRunOverToAnotherStepper) {
   const Eigen::Index n = 256;
   const Vector heights = viscorough_test::rough_profile(n, 5u, 2, 32, 0.7) * 1.0e-6;
   Material material;  // two creep terms: J(0) = 1/E0 - 0.3/E0 - 0.5/E0
-  material.rubbery_modulus = kRubbery;
+  material.E0 = kRubbery;
   material.creep_coefficients = {0.3 / kRubbery, 0.5 / kRubbery};
-  material.relaxation_times = {0.02, 0.3};
-  material.poisson_ratio = kPoisson;
+  material.times = {0.02, 0.3};
+  material.nu = kPoisson;
   std::vector<double> times, separations;
   for (int k = 0; k < 30; ++k) {
     times.push_back(0.01 * k);
@@ -391,22 +392,23 @@ TEST(Stepper, StateCarriesTheRunOverToAnotherStepper) {
   const std::vector<double> later_times(times.begin() + 20, times.end());
   const std::vector<double> later_values(separations.begin() + 20, separations.end());
   Stepper whole(heights, kLength, material, options_with(Scheme::linear));
-  whole.reset(Start::virgin, Control::mean_gap, 0.0);
-  whole.run(first_times, Control::mean_gap, first_values, {});
+  whole.reset(Start::virgin, Control::separation, 0.0);
+  whole.run(first_times, Control::separation, first_values, {});
   const Eigen::MatrixXd state = whole.state();
   ASSERT_EQ(state.rows(), n);
   ASSERT_EQ(state.cols(), 3);  // two Prony terms and the last pressure
   EXPECT_EQ(state.col(2), whole.pressure());
-  const auto continued = whole.run(later_times, Control::mean_gap, later_values, {});
+  const auto continued = whole.run(later_times, Control::separation, later_values, {});
 
   Stepper fresh(heights, kLength, material, options_with(Scheme::linear));
-  fresh.reset(Start::virgin, Control::mean_gap, 0.0);
-  fresh.step(0.0, Control::mean_gap, first_values[0]);  // so the next step is not a jump
+  fresh.reset(Start::virgin, Control::separation, 0.0);
+  fresh.step(0.0, Control::separation,
+             first_values[0]);  // so the next step is not a jump
   fresh.set_state(state);
   // Its clock is its own; only the step sizes matter to the recursion.
   std::vector<double> shifted;
   for (double t : later_times) shifted.push_back(t - first_times.back());
-  const auto resumed = fresh.run(shifted, Control::mean_gap, later_values, {});
+  const auto resumed = fresh.run(shifted, Control::separation, later_values, {});
   double worst_load = 0.0;
   for (std::size_t k = 0; k < later_times.size(); ++k) {
     worst_load = worst_of(worst_load, std::abs(resumed.load[k] / continued.load[k] - 1.0));
@@ -430,17 +432,17 @@ TEST(Stepper, RunRecordsEveryStepAndKeepsAskedFields) {
   const std::vector<double> separations = {6e-6, 5e-6, 4e-6, 5e-6};
   Stepper by_run(heights, kLength, material, options_with(Scheme::linear));
   Stepper by_step(heights, kLength, material, options_with(Scheme::linear));
-  by_run.reset(Start::virgin, Control::mean_gap, 0.0);
-  by_step.reset(Start::virgin, Control::mean_gap, 0.0);
-  const auto record = by_run.run(times, Control::mean_gap, separations, {1, 3});
+  by_run.reset(Start::virgin, Control::separation, 0.0);
+  by_step.reset(Start::virgin, Control::separation, 0.0);
+  const auto record = by_run.run(times, Control::separation, separations, {1, 3});
   ASSERT_EQ(record.load.size(), times.size());
   EXPECT_EQ(record.field_steps, (std::vector<std::size_t>{1, 3}));
   ASSERT_EQ(record.pressure.size(), 2u);
   ASSERT_EQ(record.displacement.size(), 2u);
   for (std::size_t k = 0; k < times.size(); ++k) {
-    const StepRecord step = by_step.step(times[k], Control::mean_gap, separations[k]);
+    const StepRecord step = by_step.step(times[k], Control::separation, separations[k]);
     EXPECT_EQ(record.time[k], times[k]);
-    EXPECT_EQ(record.mean_gap[k], step.mean_gap);
+    EXPECT_EQ(record.separation[k], step.separation);
     EXPECT_EQ(record.load[k], step.load);
     EXPECT_EQ(record.contact_area[k], step.contact_area);
     if (k == 3) {
@@ -461,16 +463,16 @@ TEST(Stepper, PaperSchemeRefusesStepsPastItsLimit) {
       viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
   const double limit = kTau * std::log(9.0 / 8.0);
   Stepper paper(heights, kLength, material, options_with(Scheme::paper));
-  paper.reset(Start::virgin, Control::mean_gap, 0.0);
-  paper.step(0.0, Control::mean_gap, 5e-6);
-  EXPECT_THROW(paper.step(limit * (1.0 + 1e-9), Control::mean_gap, 5e-6),
+  paper.reset(Start::virgin, Control::separation, 0.0);
+  paper.step(0.0, Control::separation, 5e-6);
+  EXPECT_THROW(paper.step(limit * (1.0 + 1e-9), Control::separation, 5e-6),
                std::invalid_argument);
   EXPECT_EQ(paper.steps_taken(), 1u);
-  EXPECT_NO_THROW(paper.step(limit * (1.0 - 1e-9), Control::mean_gap, 5e-6));
+  EXPECT_NO_THROW(paper.step(limit * (1.0 - 1e-9), Control::separation, 5e-6));
   Stepper linear(heights, kLength, material, options_with(Scheme::linear));
-  linear.reset(Start::virgin, Control::mean_gap, 0.0);
-  linear.step(0.0, Control::mean_gap, 5e-6);
-  EXPECT_NO_THROW(linear.step(100.0 * kTau, Control::mean_gap, 5e-6));
+  linear.reset(Start::virgin, Control::separation, 0.0);
+  linear.step(0.0, Control::separation, 5e-6);
+  EXPECT_NO_THROW(linear.step(100.0 * kTau, Control::separation, 5e-6));
 }
 
 TEST(Stepper, TimesThatDoNotIncreaseThrow) {
@@ -478,18 +480,18 @@ TEST(Stepper, TimesThatDoNotIncreaseThrow) {
   const Material material =
       viscorough::standard_linear_solid(kRubbery, kGlassy, kTau, kPoisson);
   Stepper stepper(heights, kLength, material, options_with(Scheme::linear));
-  stepper.reset(Start::virgin, Control::mean_gap, 0.0);
-  stepper.step(1.0, Control::mean_gap, 5e-6);
-  EXPECT_THROW(stepper.step(1.0, Control::mean_gap, 5e-6), std::invalid_argument);
-  EXPECT_THROW(stepper.step(0.5, Control::mean_gap, 5e-6), std::invalid_argument);
-  EXPECT_THROW(stepper.step(std::nan(""), Control::mean_gap, 5e-6),
+  stepper.reset(Start::virgin, Control::separation, 0.0);
+  stepper.step(1.0, Control::separation, 5e-6);
+  EXPECT_THROW(stepper.step(1.0, Control::separation, 5e-6), std::invalid_argument);
+  EXPECT_THROW(stepper.step(0.5, Control::separation, 5e-6), std::invalid_argument);
+  EXPECT_THROW(stepper.step(std::nan(""), Control::separation, 5e-6),
                std::invalid_argument);
-  EXPECT_THROW(stepper.step(2.0, Control::mean_gap, std::nan("")),
+  EXPECT_THROW(stepper.step(2.0, Control::separation, std::nan("")),
                std::invalid_argument);
   EXPECT_EQ(stepper.steps_taken(), 1u);
-  EXPECT_THROW(stepper.run({2.0, 1.5}, Control::mean_gap, {5e-6, 5e-6}, {}),
+  EXPECT_THROW(stepper.run({2.0, 1.5}, Control::separation, {5e-6, 5e-6}, {}),
                std::invalid_argument);
-  EXPECT_THROW(stepper.run({3.0}, Control::mean_gap, {5e-6, 5e-6}, {}),
+  EXPECT_THROW(stepper.run({3.0}, Control::separation, {5e-6, 5e-6}, {}),
                std::invalid_argument);
   EXPECT_THROW(viscorough::parse_start("warm"), std::invalid_argument);
   EXPECT_EQ(viscorough::parse_start("relaxed"), Start::relaxed);

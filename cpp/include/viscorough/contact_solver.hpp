@@ -13,8 +13,8 @@ namespace viscorough {
 
 /// What the step problem prescribes.
 enum class Control {
-  mean_gap,  ///< the separation s (mean gap, m) is given; the load follows
-  load,      ///< the load per unit length P (N/m) is given; s follows
+  separation,  ///< the separation s (mean gap, m) is given; the load follows
+  load,        ///< the load per unit length P (N/m) is given; s follows
 };
 
 /// Preconditioner of the mean-gap CG: "patch" (two-level, exact per contact
@@ -24,7 +24,7 @@ enum class Preconditioner { patch, fft, none };
 Preconditioner parse_preconditioner(const std::string& name);
 
 struct SolverOptions {
-  double tolerance = 1e-10;    ///< on the complementarity residual (see residual())
+  double tol = 1e-10;          ///< on the complementarity residual (see residual())
   int max_iterations = 20000;  ///< iteration cap; reaching it raises ConvergenceError
   Preconditioner preconditioner = Preconditioner::patch;
 };
@@ -33,7 +33,7 @@ struct SolverOptions {
 struct ContactSolution {
   Vector pressure;        ///< p_i >= 0 (Pa)
   Vector gap;             ///< g_i = s - h_i + (compliance G * p)_i >= 0 (m)
-  double mean_gap = 0.0;  ///< s (m)
+  double separation = 0.0;  ///< s (m)
   double load = 0.0;      ///< P = a sum_i p_i (N/m)
   int iterations = 0;
   double residual = 0.0;  ///< final complementarity residual
@@ -60,7 +60,7 @@ class ContactSolver {
   ContactSolver(const Kernel& kernel, SolverOptions options);
   virtual ~ContactSolver() = default;
 
-  /// Solve with s = `value` (mean_gap) or P = `value` (load). `solution.pressure`
+  /// Solve with s = `value` (separation) or P = `value` (load). `solution.pressure`
   /// on entry is the warm start (any size-N vector; zeros for a cold start).
   /// Throws ConvergenceError with the residual if the tolerance is not reached.
   virtual void solve(const Vector& heights, double compliance, Control control,
@@ -69,11 +69,11 @@ class ContactSolver {
   /// Complementarity residual: the rms over all elements of the violations
   /// (g on the contact set, min(g, 0) elsewhere) divided by the gap scale
   /// max(rms(h - mean h), |s|). Zero exactly at the solution.
-  static double residual(const Vector& heights, const Vector& pressure, const Vector& gap,
-                         double mean_gap);
+  static double residual(const Vector& heights, const Vector& pressure,
+                         const Vector& gap, double separation);
   /// The same with the gap scale max(rms(h - mean h), |s|) computed already.
   static double residual_scaled(const Vector& pressure, const Vector& gap, double scale);
-  static double gap_scale(const Vector& heights, double mean_gap);
+  static double gap_scale(const Vector& heights, double separation);
 
   const Kernel& kernel() const { return kernel_; }
   const SolverOptions& options() const { return options_; }

@@ -52,7 +52,7 @@ class History {
 
  protected:
   /// gamma_m: weight of this step's increment in the internal variable m.
-  double increment_weight(double time_step, double relaxation_time) const;
+  double increment_weight(double time_step, double tau) const;
 
   Material material_;
   Eigen::Index size_;

@@ -24,15 +24,15 @@ class Kernel {
  public:
   /// @param size number of elements N (>= 8)
   /// @param length period lambda (m, > 0)
-  /// @param poisson_ratio nu in (-1, 0.5]
+  /// @param nu nu in (-1, 0.5]
   /// @param boundary_factor S(q_k) for k = 0..N/2; empty means the half-plane, S = 1
-  Kernel(std::size_t size, double length, double poisson_ratio,
+  Kernel(std::size_t size, double length, double nu,
          std::vector<double> boundary_factor = {});
 
   std::size_t size() const { return size_; }
   double length() const { return length_; }
   double element_width() const { return length_ / static_cast<double>(size_); }
-  double poisson_ratio() const { return poisson_ratio_; }
+  double nu() const { return nu_; }
   /// G_k for k = 0..N/2.
   const std::vector<double>& coefficients() const { return coefficients_; }
 
@@ -58,7 +58,7 @@ class Kernel {
  private:
   std::size_t size_;
   double length_;
-  double poisson_ratio_;
+  double nu_;
   std::vector<double> coefficients_;
   Vector influence_;
   std::unique_ptr<FftPlan> plan_;

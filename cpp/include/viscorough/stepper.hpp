@@ -35,7 +35,7 @@ struct StepperOptions {
 /// Observables of one step (SI units).
 struct StepRecord {
   double time = 0.0;
-  double mean_gap = 0.0;      ///< s (m)
+  double separation = 0.0;    ///< s (m)
   double load = 0.0;          ///< P (N/m)
   double contact_area = 0.0;  ///< A = a #{p > 0} (m)
   int iterations = 0;
@@ -44,7 +44,7 @@ struct StepRecord {
 
 /// Everything recorded by Stepper::run.
 struct RunRecord {
-  std::vector<double> time, mean_gap, load, contact_area, residual;
+  std::vector<double> time, separation, load, contact_area, residual;
   std::vector<int> iterations;
   std::vector<std::size_t> field_steps;  ///< run-local indices of the kept fields
   std::vector<Vector> pressure, displacement;
