@@ -255,12 +255,12 @@ def viscorough_elastic(core, heights, length, mean_gap, solver, tolerance=TOLERA
         length,
         NU,
         1 / E0,
-        core.Control.mean_gap,
+        core.Control.separation,
         mean_gap,
         solver,
-        core.SolverOptions(tolerance=tolerance, max_iterations=100000),
+        core.SolverOptions(tol=tolerance, max_iterations=100000),
     )
-    return out["load"], out["iterations"]
+    return out.load, out.iterations
 
 
 def viscorough_stepper(
@@ -276,7 +276,7 @@ def viscorough_stepper(
         scheme=scheme,
         solver=solver,
         history=history,
-        solver_options=core.SolverOptions(tolerance=TOLERANCE, max_iterations=100000),
+        solver_options=core.SolverOptions(tol=TOLERANCE, max_iterations=100000),
         warm_start_period=warm_start_period,
     )
 
@@ -562,23 +562,23 @@ def viscoelastic_section(report, core, tm, points, warm_cycles, load_control, re
             )
             with Stopwatch() as watch:
                 record = stepper.run(
-                    list(later), core.Control.mean_gap, list(prescribed_gap(later)), []
+                    list(later), core.Control.separation, list(prescribed_gap(later)), []
                 )
             step_times.append(watch.elapsed / STEPS_PER_CYCLE)
-            iterations.append(np.mean(record["iterations"]))
+            iterations.append(np.mean(record.iterations))
         return step_times, iterations
 
     # Without the previous-cycle warm start: the cycle Tamaas is timed on.
     stepper = viscorough_stepper(core, heights, length, warm_start_period=0)
-    stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
-    first = stepper.run(list(times[warm]), core.Control.mean_gap, list(gaps[warm]), [])
+    stepper.reset(core.Start.virgin, core.Control.separation, float(gaps[0]))
+    first = stepper.run(list(times[warm]), core.Control.separation, list(gaps[warm]), [])
     with Stopwatch() as watch:
         last = stepper.run(
-            list(times[timed]), core.Control.mean_gap, list(gaps[timed]), []
+            list(times[timed]), core.Control.separation, list(gaps[timed]), []
         )
     step_times = [watch.elapsed / STEPS_PER_CYCLE]
-    loads = np.concatenate([first["load"], last["load"]])
-    iterations = [np.mean(last["iterations"])]
+    loads = np.concatenate([first.load, last.load])
+    iterations = [np.mean(last.iterations)]
     more_times, more_iterations = cycles_of(stepper, cycles, repeats - 1)
     report.add(
         "viscoelastic",
@@ -594,8 +594,8 @@ def viscoelastic_section(report, core, tm, points, warm_cycles, load_control, re
     # The default: from the virgin body, the first STEADY_CYCLES cycles (the
     # transient, averaged per step) and then steady cycles (W settled to ~1e-8).
     stepper = viscorough_stepper(core, heights, length)
-    stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
-    stepper.run([0.0], core.Control.mean_gap, [float(gaps[0])], [])
+    stepper.reset(core.Start.virgin, core.Control.separation, float(gaps[0]))
+    stepper.run([0.0], core.Control.separation, [float(gaps[0])], [])
     transient_times, transient_iterations = cycles_of(stepper, 0, STEADY_CYCLES)
     report.add(
         "viscoelastic",
@@ -627,10 +627,10 @@ def viscoelastic_section(report, core, tm, points, warm_cycles, load_control, re
         all_cycles = STEADY_CYCLES + repeats
         every_time = TIME_STEP * np.arange(all_cycles * STEPS_PER_CYCLE + 1)
         reference = viscorough_stepper(core, heights, length)
-        reference.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
+        reference.reset(core.Start.virgin, core.Control.separation, float(gaps[0]))
         every_load = np.asarray(reference.run(
-            list(every_time), core.Control.mean_gap,
-            list(prescribed_gap(every_time)), [])["load"])
+            list(every_time), core.Control.separation,
+            list(prescribed_gap(every_time)), []).load)
         stepper = viscorough_stepper(core, heights, length)
         stepper.reset(core.Start.virgin, core.Control.load, float(every_load[0]))
         per_cycle = []
@@ -641,10 +641,10 @@ def viscoelastic_section(report, core, tm, points, warm_cycles, load_control, re
                 record = stepper.run(list(every_time[part]), core.Control.load,
                                      list(every_load[part]), [])
             if cycle >= 0:
-                deviation = np.max(np.abs(np.asarray(record["mean_gap"])
+                deviation = np.max(np.abs(np.asarray(record.separation)
                                           - prescribed_gap(every_time[part])))
                 per_cycle.append((watch.elapsed / STEPS_PER_CYCLE,
-                                  float(np.mean(record["iterations"])),
+                                  float(np.mean(record.iterations)),
                                   deviation / (MEAN_GAP * H_RMS)))
         step_time, step_iterations, deviation = per_cycle[warm_cycles]
         report.add("viscoelastic", Timing(
@@ -711,8 +711,8 @@ def tamaas_time_step_check(report, core, tm, points, warm_cycles):
         times = time_step * np.arange((warm_cycles + 1) * steps + 1)
         gaps = prescribed_gap(times)
         stepper = viscorough_stepper(core, heights, length)
-        stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
-        loads = stepper.run(list(times), core.Control.mean_gap, list(gaps), [])["load"]
+        stepper.reset(core.Start.virgin, core.Control.separation, float(gaps[0]))
+        loads = stepper.run(list(times), core.Control.separation, list(gaps), []).load
         solver = TamaasViscoelastic(tm, heights, length, time_step)
         tamaas_gaps = np.array(
             [
@@ -751,8 +751,8 @@ def cycle_section(report, core, points):
         period = STEPS_PER_CYCLE if solver == "cg" else 0
         stepper = viscorough_stepper(core, heights, length, scheme, solver, history,
                                      warm_start_period=period)
-        stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
-        return stepper.run(list(times), core.Control.mean_gap, list(gaps), [])
+        stepper.reset(core.Start.virgin, core.Control.separation, float(gaps[0]))
+        return stepper.run(list(times), core.Control.separation, list(gaps), [])
 
     def work(loads):
         return -np.sum(0.5 * (loads[1:] + loads[:-1]) * np.diff(gaps))
@@ -765,7 +765,7 @@ def cycle_section(report, core, points):
             "viscorough default (cg, recursive, linear)",
             points,
             elapsed,
-            float(np.mean(default["iterations"])),
+            float(np.mean(default.iterations)),
         ),
     )
     elapsed, paper_cg = median_time(lambda: cycle("paper", "cg", "recursive"), 1)
@@ -775,12 +775,12 @@ def cycle_section(report, core, points):
             "viscorough cg, recursive, paper scheme",
             points,
             elapsed,
-            float(np.mean(paper_cg["iterations"])),
+            float(np.mean(paper_cg.iterations)),
         ),
     )
     elapsed, paper = median_time(lambda: cycle("paper", "active-set", "full-sum"), 1)
-    deviation = np.max(np.abs(paper["load"] - paper_cg["load"])) / np.max(
-        paper_cg["load"]
+    deviation = np.max(np.abs(paper.load - paper_cg.load)) / np.max(
+        paper_cg.load
     )
     report.add(
         "cycle",
@@ -788,13 +788,13 @@ def cycle_section(report, core, points):
             "viscorough paper mode (active set, full sum)",
             points,
             elapsed,
-            float(np.mean(paper["iterations"])),
+            float(np.mean(paper.iterations)),
             deviation,
             "iters: active-set iterations",
         ),
     )
     steady_cycle_section(report, core, points, heights, length)
-    work_default, work_paper = work(default["load"]), work(paper["load"])
+    work_default, work_paper = work(default.load), work(paper.load)
     report.sections.setdefault("checks", []).append(
         (
             points,
@@ -824,18 +824,18 @@ def steady_cycle_section(report, core, points, heights, length):
     ):
         stepper = viscorough_stepper(core, heights, length, scheme, solver, history,
                                      warm_start_period=period)
-        stepper.reset(core.Start.virgin, core.Control.mean_gap, float(gaps[0]))
-        stepper.run(list(times[warm]), core.Control.mean_gap, list(gaps[warm]), [])
+        stepper.reset(core.Start.virgin, core.Control.separation, float(gaps[0]))
+        stepper.run(list(times[warm]), core.Control.separation, list(gaps[warm]), [])
         with Stopwatch() as watch:
             record = stepper.run(
-                list(times[timed]), core.Control.mean_gap, list(gaps[timed]), []
+                list(times[timed]), core.Control.separation, list(gaps[timed]), []
             )
         records[label] = record
-        reference = records["viscorough default, steady cycle"]["load"]
-        deviation = np.max(np.abs(record["load"] - reference)) / np.max(reference)
+        reference = records["viscorough default, steady cycle"].load
+        deviation = np.max(np.abs(record.load - reference)) / np.max(reference)
         report.add(
             "cycle",
-            Timing(label, points, watch.elapsed, float(np.mean(record["iterations"])),
+            Timing(label, points, watch.elapsed, float(np.mean(record.iterations)),
                    deviation if period == 0 else None,
                    "paper scheme vs linear: time discretisation" if period == 0
                    else ""),

@@ -42,9 +42,12 @@ void bind_solvers(py::module_& module) {
       .def_readwrite("max_iterations", &SolverOptions::max_iterations);
 
   // The solution of one step problem, as solve_contact returns it.
+  // Fields as fresh (writable) arrays; the scalars as they are.
   py::class_<ContactSolution>(module, "ContactSolution")
-      .def_readonly("pressure", &ContactSolution::pressure)
-      .def_readonly("gap", &ContactSolution::gap)
+      .def_property_readonly(
+          "pressure", [](const ContactSolution& solution) { return solution.pressure; })
+      .def_property_readonly("gap",
+                             [](const ContactSolution& solution) { return solution.gap; })
       .def_readonly("separation", &ContactSolution::separation)
       .def_readonly("load", &ContactSolution::load)
       .def_readonly("iterations", &ContactSolution::iterations)

@@ -42,16 +42,17 @@ void bind_stepper(py::module_& module) {
       .value("paper", Scheme::paper)
       .value("linear", Scheme::linear);
 
+  // Writable, so that a caller can drop the fields it does not keep.
   py::class_<RunArrays>(module, "RunRecord")
-      .def_readonly("time", &RunArrays::time)
-      .def_readonly("separation", &RunArrays::separation)
-      .def_readonly("load", &RunArrays::load)
-      .def_readonly("contact_area", &RunArrays::contact_area)
-      .def_readonly("residual", &RunArrays::residual)
-      .def_readonly("iterations", &RunArrays::iterations)
-      .def_readonly("field_steps", &RunArrays::field_steps)
-      .def_readonly("pressure", &RunArrays::pressure)
-      .def_readonly("displacement", &RunArrays::displacement);
+      .def_readwrite("time", &RunArrays::time)
+      .def_readwrite("separation", &RunArrays::separation)
+      .def_readwrite("load", &RunArrays::load)
+      .def_readwrite("contact_area", &RunArrays::contact_area)
+      .def_readwrite("residual", &RunArrays::residual)
+      .def_readwrite("iterations", &RunArrays::iterations)
+      .def_readwrite("field_steps", &RunArrays::field_steps)
+      .def_readwrite("pressure", &RunArrays::pressure)
+      .def_readwrite("displacement", &RunArrays::displacement);
 
   py::class_<Stepper>(module, "Stepper")
       .def(py::init([](const Vector& heights, double length, const Material& material,

@@ -11,7 +11,7 @@ class ConvergenceError(RuntimeError):
     iterations: int
 
 class Control:
-    mean_gap: "Control"
+    separation: "Control"
     load: "Control"
 
 class Start:
@@ -23,16 +23,16 @@ class Scheme:
     linear: "Scheme"
 
 class SolverOptions:
-    tolerance: float
+    tol: float
     max_iterations: int
     def __init__(
-        self, tolerance: float = 1e-10, max_iterations: int = 20000,
+        self, tol: float = 1e-10, max_iterations: int = 20000,
         preconditioner: str = "patch",
     ) -> None: ...
 
 class Kernel:
     def __init__(
-        self, size: int, length: float, poisson_ratio: float,
+        self, size: int, length: float, nu: float,
         boundary_factor: Sequence[float] = ...,
     ) -> None: ...
     @property
@@ -49,22 +49,43 @@ class Kernel:
     def dense(self, indices: Sequence[int]) -> np.ndarray: ...
 
 class Material:
-    rubbery_modulus: float
+    E0: float
     creep_coefficients: list[float]
-    relaxation_times: list[float]
-    poisson_ratio: float
-    glassy_modulus: float
+    times: list[float]
+    nu: float
+    E_inf: float
     def __init__(
-        self, rubbery_modulus: float, creep_coefficients: Sequence[float],
-        relaxation_times: Sequence[float], poisson_ratio: float,
+        self, E0: float, creep_coefficients: Sequence[float],
+        times: Sequence[float], nu: float,
     ) -> None: ...
     def creep(self, time: float) -> float: ...
 
+class ContactSolution:
+    """One step problem solved: p (Pa), g (m), s (m), P (N/m)."""
+    pressure: np.ndarray
+    gap: np.ndarray
+    separation: float
+    load: float
+    iterations: int
+    residual: float
+
 def solve_contact(
-    heights: npt.ArrayLike, length: float, poisson_ratio: float, compliance: float,
+    heights: npt.ArrayLike, length: float, nu: float, compliance: float,
     control: Control, value: float, solver: str, options: SolverOptions,
     initial_pressure: npt.ArrayLike = ...,
-) -> dict: ...
+) -> ContactSolution: ...
+
+class RunRecord:
+    """Stepper.run's observables per step, and the kept fields (rows)."""
+    time: np.ndarray
+    separation: np.ndarray
+    load: np.ndarray
+    contact_area: np.ndarray
+    residual: np.ndarray
+    iterations: np.ndarray
+    field_steps: np.ndarray
+    pressure: np.ndarray
+    displacement: np.ndarray
 
 class Stepper:
     def __init__(
@@ -76,7 +97,7 @@ class Stepper:
     def run(
         self, times: Sequence[float], control: Control, values: Sequence[float],
         keep: Sequence[int] = ...,
-    ) -> dict: ...
+    ) -> RunRecord: ...
     def state(self) -> np.ndarray: ...
     def set_state(self, state: npt.ArrayLike) -> None: ...
     def last_cycle_pressures(self) -> np.ndarray: ...

@@ -15,7 +15,7 @@ class SinusoidalSeparation:
     mean - |amplitude| must be > 0: the mean gap stays positive at all times.
     """
 
-    control = "mean_gap"
+    control = "separation"
     periodic = True
 
     def __init__(self, mean: float, amplitude: float, omega: float):
@@ -105,7 +105,7 @@ class _PiecewiseLinear:
 class SeparationHistory(_PiecewiseLinear):
     """Piecewise linear s(t) through (times, separations); separations > 0 (m)."""
 
-    control = "mean_gap"
+    control = "separation"
     _value_name = "separations"
 
     def _check_values(self, values):

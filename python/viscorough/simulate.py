@@ -209,15 +209,15 @@ class Result:
 class State:
     """The body at the end of a run: what `simulate(..., start=state)` continues.
 
-    history: N x (M + 1), the internal variables q_1..q_M and the last pressure
-    (Pa, DESIGN.md section 3): everything the future depends on.
+    internal_state: N x (M + 1), the internal variables q_1..q_M and the last
+    pressure (Pa, DESIGN.md section 3): everything the future depends on.
     cycle_pressures: the pressures of the last cycle, phases 0..n ((n + 1) x N,
     Pa) when the run had a periodic grid of n = steps_per_cycle steps; a run
     started from this state with the same steps_per_cycle warm-starts its first
     cycle from them. None otherwise.
     """
 
-    history: np.ndarray
+    internal_state: np.ndarray
     separation: float
     cycle_pressures: Optional[np.ndarray] = None
     steps_per_cycle: Optional[int] = None
@@ -244,7 +244,7 @@ def _solver_options(tol: float, max_iterations: int, preconditioner: str = "patc
         raise ValueError(f"max_iterations must be >= 1, got {max_iterations}")
     _check_choice("preconditioner", preconditioner, PRECONDITIONERS)
     return _core.SolverOptions(
-        tolerance=float(tol), max_iterations=int(max_iterations),
+        tol=float(tol), max_iterations=int(max_iterations),
         preconditioner=preconditioner,
     )
 
@@ -271,7 +271,7 @@ def elastic_contact(
     if separation is not None:
         if not (np.isfinite(separation) and separation > 0):
             raise ValueError(f"separation must be > 0 (mean gap, m), got {separation}")
-        control, value = _core.Control.mean_gap, float(separation)
+        control, value = _core.Control.separation, float(separation)
     else:
         if not (np.isfinite(load) and load > 0):
             raise ValueError(f"load must be > 0 (N/m), got {load}")
@@ -281,20 +281,20 @@ def elastic_contact(
         profile.heights, profile.length, material.nu, 1.0 / material.E0, control,
         value, solver, options,
     )
-    pressure = out["pressure"]
+    pressure = out.pressure
     area = profile.spacing * np.count_nonzero(pressure > 0)
     kernel = _core.Kernel(profile.size, profile.length, material.nu)
     displacement = kernel.apply(pressure / material.E0)
     return ElasticSolution(
         pressure=pressure,
-        gap=out["gap"],
+        gap=out.gap,
         displacement=displacement,
-        separation=out["mean_gap"],
-        load=out["load"],
+        separation=out.separation,
+        load=out.load,
         contact_area=area,
         contact_fraction=area / profile.length,
-        iterations=out["iterations"],
-        residual=out["residual"],
+        iterations=out.iterations,
+        residual=out.residual,
     )
 
 
@@ -400,7 +400,7 @@ def simulate(
     _check_tolerance("steady_tol", steady_tol)
     _check_choice("warm_start", warm_start, WARM_STARTS)
     options = _solver_options(tol, max_iterations, preconditioner)
-    control = _core.Control.load if law.control == "load" else _core.Control.mean_gap
+    control = _core.Control.load if law.control == "load" else _core.Control.separation
 
     steps_per_cycle_used = None
     if times is not None:
@@ -446,7 +446,7 @@ def simulate(
             # The first step (at time 0, a jump) then leaves the body as it is
             # when the control there is the state's: s(0) = state.separation.
             stepper.reset(_core.Start.virgin, control, value)
-            stepper.set_state(start.history)
+            stepper.set_state(start.internal_state)
             if (periodic_warm_start and start.cycle_pressures is not None
                     and start.steps_per_cycle == steps_per_cycle_used):
                 stepper.seed_warm_start(start.cycle_pressures)
@@ -478,29 +478,29 @@ def simulate(
             )
 
     def gather(key):
-        return np.concatenate([record[key] for _, record in chunks])
+        return np.concatenate([getattr(record, key) for _, record in chunks])
 
     all_times = gather("time")
-    pressure = [record["pressure"] for _, record in chunks if record["pressure"].size]
+    pressure = [record.pressure for _, record in chunks if record.pressure.size]
     displacement = [
-        record["displacement"] for _, record in chunks if record["displacement"].size
+        record.displacement for _, record in chunks if record.displacement.size
     ]
     field_times = np.concatenate(
-        [chunk_times[record["field_steps"].astype(int)] for chunk_times, record in chunks]
+        [chunk_times[record.field_steps.astype(int)] for chunk_times, record in chunks]
     )
     n_points = profile.size
     final_state = None
     if history == "recursive":
         cycle_pressures = stepper.last_cycle_pressures() if periodic_warm_start else None
         final_state = State(
-            history=stepper.state(), separation=float(gather("mean_gap")[-1]),
+            internal_state=stepper.state(), separation=float(gather("separation")[-1]),
             cycle_pressures=cycle_pressures if cycle_pressures is not None
             and cycle_pressures.size else None,
             steps_per_cycle=steps_per_cycle_used,
         )
     return Result(
         time=all_times,
-        separation=gather("mean_gap"),
+        separation=gather("separation"),
         load=gather("load"),
         contact_area=gather("contact_area"),
         iterations=gather("iterations"),
@@ -557,10 +557,10 @@ def _cycle_work(times, load, separation, law, quadrature="time", tol=0.0) -> flo
     return 0.0 if abs(work) <= resolution else work
 
 
-def _drop_fields(record: dict, keep_last: bool) -> None:
+def _drop_fields(record: "_core.RunRecord", keep_last: bool) -> None:
     rows = slice(-1, None) if keep_last else slice(0, 0)
     for key in ("pressure", "displacement", "field_steps"):
-        record[key] = record[key][rows]
+        setattr(record, key, getattr(record, key)[rows])
 
 
 def _steady(works, steady_tol) -> bool:
@@ -635,7 +635,7 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
     chunks.append((first, run_chunk(first, np.zeros(int(keep_first), dtype=int))))
     works, state_changes = [], []
     state = cycle_state() if cycle_state is not None else None
-    previous_tail = (chunks[0][1]["load"][-1], chunks[0][1]["mean_gap"][-1])
+    previous_tail = (chunks[0][1].load[-1], chunks[0][1].separation[-1])
     for cycle in range(max_cycles):
         cycle_times = dt * np.arange(cycle * n + 1, (cycle + 1) * n + 1)
         if keep_fields is None:
@@ -656,8 +656,8 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
                 _drop_fields(older, keep_last=False)
             _drop_fields(chunks[-1][1], keep_last=True)
         chunks.append((cycle_times, record))
-        load = np.concatenate([[previous_tail[0]], record["load"]])
-        separation = np.concatenate([[previous_tail[1]], record["mean_gap"]])
+        load = np.concatenate([[previous_tail[0]], record.load])
+        separation = np.concatenate([[previous_tail[1]], record.separation])
         times = np.concatenate([[cycle_times[0] - dt], cycle_times])
         previous_tail = (load[-1], separation[-1])
         works.append(_cycle_work(times, load, separation, law, tol=tol))

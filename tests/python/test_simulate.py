@@ -264,7 +264,7 @@ def test_final_state_continues_the_run(profile):
     first = vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=2,
                         start="relaxed")
     state = first.final_state
-    assert state.history.shape == (profile.size, 2)
+    assert state.internal_state.shape == (profile.size, 2)
     assert state.cycle_pressures.shape == (STEPS + 1, profile.size)
     assert state.separation == pytest.approx(law(2 * law.period), rel=1e-14)
     later = vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=1,
