@@ -115,7 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
         "figures", help="Figs. 5-6 from a results store",
         description="Fig. 5 (W~ against Omega at the base point, mean and spread "
                     "over realizations) and Fig. 6 (box plots of W~_max for each "
-                    "parameter the study varies), as PNG and SVG.",
+                    "parameter the study varies), as PNG and SVG. A damaged store "
+                    "is refused, naming each damaged case and file.",
     )
     figures.add_argument("store", help="results store (.zarr)")
     figures.add_argument("-o", "--output", default="figures", metavar="DIR",
@@ -144,7 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     export = commands.add_parser(
         "export", help="export a results store to netCDF or CSV",
         description="Write the results as netCDF-4 (.nc) or a long CSV table "
-                    "(.csv), chosen by the file name.",
+                    "(.csv), chosen by the file name. A damaged store is refused, "
+                    "naming each damaged case and file.",
     )
     export.add_argument("store", help="results store (.zarr)")
     export.add_argument("output", help="FILE.nc or FILE.csv")

@@ -281,10 +281,12 @@ def test_a_live_run_keeps_its_store(tmp_path):
     study = Study.from_toml(TINY)
     path = tmp_path / "r.zarr"
     ResultStore.open(path, study)
-    with subprocess.Popen([sys.executable, "-c", HOLD_LOCK, str(path), str(TINY)],
-                          stdout=subprocess.PIPE, text=True) as holder:
+    log = tmp_path / "holder.log"
+    with log.open("w") as stderr, subprocess.Popen(
+            [sys.executable, "-c", HOLD_LOCK, str(path), str(TINY)],
+            stdout=subprocess.PIPE, stderr=stderr, text=True) as holder:
         try:
-            assert holder.stdout.readline().strip() == "holding"
+            assert holder.stdout.readline().strip() == "holding", log.read_text()
             partial = path / "work" / "0.0.0.deadbeef.partial"
             partial.write_bytes(b"a write in progress")
             busy = f"in use by process {holder.pid}"
@@ -351,11 +353,13 @@ def test_creation_killed_leaves_nothing_behind(tmp_path, capsys):
     """A run killed while it creates the store leaves its temporary folder; the
     next run removes it, but not that of a creation still in progress."""
     path = tmp_path / "c.zarr"
-    with subprocess.Popen([sys.executable, "-c", CREATE_THEN_HANG, "run", str(TINY),
-                           "-o", str(path), "--serial"], stdout=subprocess.PIPE,
-                          text=True) as creator:
+    log = tmp_path / "creator.log"
+    with log.open("w") as stderr, subprocess.Popen(
+            [sys.executable, "-c", CREATE_THEN_HANG, "run", str(TINY), "-o", str(path),
+             "--serial", "--no-progress"], stdout=subprocess.PIPE, stderr=stderr,
+            text=True) as creator:
         try:
-            assert creator.stdout.readline().strip() == "written"
+            assert creator.stdout.readline().strip() == "written", log.read_text()
             [temporary] = tmp_path.glob(".c.zarr.*.creating")
             status, out, err = viscorough(capsys, "run", TINY, "-o", path, "--serial",
                                           "--no-progress")
