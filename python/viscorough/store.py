@@ -40,8 +40,8 @@ Zarr does not store a chunk that holds only its fill value). The coordinates'
 SHA-256 are attributes of ``checksum``. Every read (a resumed run, figures,
 export) checks every finished case: each file decodes, each checksum matches,
 and W~, cycles, lambda (and W~_max, Omega_max when searched) are finite. A
-resumed run recomputes the damaged cases, and says which; figures and export
-refuse the store (:class:`StoreDamagedError`), naming the case and the file.
+resumed run recomputes the damaged cases (and rewrites damaged coordinates from
+the study), and says which; figures and export refuse the store (:class:`StoreDamagedError`), naming the case and the file.
 Stores of format 1 (no checksums) are still read, with a note
 (:class:`StoreWarning`): their results cost compute time, and the checks that
 do not need a checksum (files that decode, finite values) still apply.
