@@ -31,6 +31,7 @@ __all__ = [
     "deformed_profile",
     "pressure_distribution",
     "hysteresis_loops",
+    "creep_curves",
     "work_bell",
     "wmax_boxplots",
     "save_figure",
@@ -463,6 +464,38 @@ def hysteresis_loops(result, path: Optional[PathLike] = None) -> Figure:
     if omega is not None:
         figure.suptitle(rf"Hysteresis over the last cycle ($\Omega$ = {omega:.3g})",
                         fontsize=10)
+    return _finish(figure, path)
+
+
+def creep_curves(result, correspondence=None, path: Optional[PathLike] = None) -> Figure:
+    """A creep test (load control, e.g. a step load held): (a) s~ and (b) a~
+    against t~. correspondence: optional {"time", "separation", "contact_area"}
+    (SI arrays) drawn as markers, e.g. the elastic solutions at the modulus
+    1/J(t) that Lee-Radok's correspondence predicts while the contact grows."""
+    dimless = dimensionless(result)
+    h_rms = result.profile.h_rms
+    tau = result.material.times[0] if result.material.times else 1.0
+    figure = _new_figure(7.4, 3.2)
+    axes = figure.subplots(1, 2)
+    panels = ((dimless.separation, _S_LABEL, "separation", h_rms,
+               r"(a) mean gap $\tilde{s}(\tilde{t})$"),
+              (dimless.contact_fraction, _AREA_LABEL, "contact_area",
+               result.profile.length, r"(b) contact area $\tilde{a}(\tilde{t})$"))
+    for ax, (values, label, key, unit, title) in zip(axes, panels):
+        ax.plot(dimless.time, values, color=SOLID_COLOUR, lw=1.3, gid="creep",
+                label="viscorough (load control)")
+        if correspondence is not None:
+            ax.plot(np.asarray(correspondence["time"]) / tau,
+                    np.asarray(correspondence[key]) / unit, "o", mfc="none",
+                    color=RIGID_COLOUR, ms=4.5, gid="correspondence",
+                    label=r"elastic at $E = 1/J(t)$")
+        ax.set_xlabel(r"$\tilde{t} = t/\tau$")
+        ax.set_ylabel(label)
+        ax.set_title(title)
+    axes[0].legend(loc="upper right")
+    load = float(np.max(dimless.load))
+    figure.suptitle(rf"Creep under a held load ($\tilde{{P}}$ = {load:.3g})",
+                    fontsize=10)
     return _finish(figure, path)
 
 

@@ -176,6 +176,29 @@ def test_hysteresis_loops(tmp_path, result):
     assert f"{work:.4g}" in figure.axes[0].texts[-1].get_text()
 
 
+def test_creep_curves(tmp_path, rough_profile):
+    # The drawn curves are the run's own s~(t~) and a~(t~), and the markers the
+    # correspondence passed in, in the same groups.
+    material = vr.Material.standard_linear_solid(E0=1e6, E_inf=1e7, tau=0.1, nu=0.5)
+    load = vr.elastic_contact(rough_profile, E=1e6, nu=0.5,
+                              separation=0.5 * rough_profile.h_rms).load
+    times = np.linspace(0.0, 0.3, 31)
+    run = vr.simulate(rough_profile, material, vr.LoadHistory([0.0, 0.3], [load, load]),
+                      times=times)
+    marks = {"time": times[::10], "separation": run.separation[::10],
+             "contact_area": run.contact_area[::10]}
+    figure = figures.creep_curves(run, marks, path=tmp_path / "creep")
+    assert (tmp_path / "creep.png").is_file() and (tmp_path / "creep.svg").is_file()
+    (gap,) = _by_gid(figure.axes[0], "creep")
+    (area,) = _by_gid(figure.axes[1], "creep")
+    np.testing.assert_array_equal(gap.get_xdata(), times / 0.1)
+    np.testing.assert_array_equal(gap.get_ydata(), run.separation / rough_profile.h_rms)
+    np.testing.assert_array_equal(area.get_ydata(), run.contact_fraction)
+    (points,) = _by_gid(figure.axes[1], "correspondence")
+    np.testing.assert_array_equal(points.get_ydata(),
+                                  run.contact_area[::10] / rough_profile.length)
+
+
 def test_hysteresis_needs_cycles(result):
     law = vr.SeparationHistory([0.0, 0.1], [1.6e-6, 1.5e-6])
     ramp = vr.simulate(result.profile, result.material, law)
