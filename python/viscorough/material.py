@@ -7,7 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
-from . import _core
+from . import _core, checks
 
 __all__ = ["Material"]
 
@@ -18,6 +18,8 @@ class Material:
 
     Build it with :meth:`standard_linear_solid`, :meth:`prony` or
     :meth:`elastic`. SI units: E0 in Pa, creep_coefficients in 1/Pa, times in s.
+    A value out of its range raises viscorough.checks.ParameterError (a
+    ValueError naming it); a rule between parameters, a plain ValueError.
     """
 
     E0: float
@@ -30,21 +32,20 @@ class Material:
         times = tuple(float(t) for t in np.atleast_1d(self.times))
         object.__setattr__(self, "creep_coefficients", coefficients)
         object.__setattr__(self, "times", times)
-        if not (np.isfinite(self.E0) and self.E0 > 0):
-            raise ValueError(f"E0 must be finite and > 0 (Pa), got {self.E0}")
-        if not (-1.0 < self.nu <= 0.5):
-            raise ValueError(f"nu must lie in (-1, 0.5], got {self.nu}")
+        object.__setattr__(self, "E0", checks.positive("E0", self.E0, " (Pa)"))
+        nu = checks.number("nu", self.nu, "in (-1, 0.5]")
+        if not (-1.0 < nu <= 0.5):
+            raise checks.ParameterError("nu", f"must lie in (-1, 0.5], got {nu}")
+        object.__setattr__(self, "nu", nu)
         if len(coefficients) != len(times):
             raise ValueError(
                 "creep_coefficients and times must have the same length, got "
                 f"{len(coefficients)} and {len(times)}"
             )
         for c in coefficients:
-            if not (np.isfinite(c) and c >= 0):
-                raise ValueError(f"creep_coefficients must be finite and >= 0, got {c}")
+            checks.nonnegative("creep_coefficients", c)
         for t in times:
-            if not (np.isfinite(t) and t > 0):
-                raise ValueError(f"times must be finite and > 0 (s), got {t}")
+            checks.positive("times", t, " (s)")
         if sum(coefficients) >= 1.0 / self.E0:
             raise ValueError(
                 "sum of creep_coefficients must be < 1/E0 = "
@@ -56,12 +57,11 @@ class Material:
         cls, E0: float, E_inf: float, tau: float, nu: float = 0.5
     ) -> "Material":
         """The paper's one-relaxation-time solid: C_1 = 1/E0 - 1/E_inf, tau_1 = tau."""
-        if not (np.isfinite(E0) and E0 > 0):
-            raise ValueError(f"E0 must be finite and > 0 (Pa), got {E0}")
-        if not (np.isfinite(E_inf) and E_inf >= E0):
+        E0 = checks.positive("E0", E0, " (Pa)")  # before 1/E0 below
+        # A rule between E_inf and E0: a plain ValueError, naming both.
+        if not (np.isfinite(checks.number("E_inf", E_inf)) and E_inf >= E0):
             raise ValueError(f"E_inf must be finite and >= E0 = {E0} Pa, got {E_inf}")
-        if not (np.isfinite(tau) and tau > 0):
-            raise ValueError(f"tau must be finite and > 0 (s), got {tau}")
+        tau = checks.positive("tau", tau, " (s)")
         coefficient = 1.0 / E0 - 1.0 / E_inf
         if coefficient == 0.0:
             return cls(E0=E0, nu=nu)
@@ -81,9 +81,7 @@ class Material:
     @classmethod
     def elastic(cls, E: float, nu: float = 0.5) -> "Material":
         """A purely elastic solid of Young's modulus E."""
-        if not (np.isfinite(E) and E > 0):
-            raise ValueError(f"E must be finite and > 0 (Pa), got {E}")
-        return cls(E0=E, nu=nu)
+        return cls(E0=checks.positive("E", E, " (Pa)"), nu=nu)
 
     @property
     def E_inf(self) -> float:

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import operator
-
 import numpy as np
 
+from . import checks
 from .profile import Profile, _cosine_synthesis
 
-__all__ = ["self_affine_profile"]
+__all__ = ["self_affine_profile", "AMPLITUDES"]
 
-_AMPLITUDES = ("deterministic", "gaussian")
+AMPLITUDES = ("deterministic", "gaussian")
 
 
 def self_affine_profile(
@@ -92,26 +91,8 @@ def self_affine_profile(
     Profile
         N_grid samples of one period, ``length`` = lambda (m).
     """
-    h_rms = _positive(h_rms, "h_rms", "(m)")
-    m2 = _positive(m2, "m2", "(mean square slope)")
-    try:
-        hurst = float(hurst)
-    except (TypeError, ValueError):
-        raise ValueError(f"hurst must be a number in (0, 1), got {hurst!r}") from None
-    if not (0.0 < hurst < 1.0):
-        raise ValueError(f"hurst must lie in (0, 1), got {hurst}")
-    rolloff = _integer(rolloff, "rolloff", 1, "(roll-off number N0)")
-    scales = _integer(scales, "scales", 1, "(number of scales N)")
-    points = _integer(
-        points_per_min_wavelength,
-        "points_per_min_wavelength",
-        3,
-        "(2 puts the shortest wavelength on the Nyquist wavenumber)",
-    )
-    if amplitudes not in _AMPLITUDES:
-        raise ValueError(
-            f"amplitudes must be 'deterministic' or 'gaussian', got {amplitudes!r}"
-        )
+    h_rms, m2, hurst, rolloff, scales, points, amplitudes = checked_arguments(
+        h_rms, m2, hurst, rolloff, scales, points_per_min_wavelength, amplitudes)
 
     rng = np.random.default_rng(seed)
     k_roll, k_cut = rolloff, rolloff * scales
@@ -136,25 +117,21 @@ def self_affine_profile(
     return Profile(_cosine_synthesis(coefficients, n_grid), length)
 
 
-def _positive(value, name: str, what: str) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number > 0 {what}, got {value!r}") from None
-    if not (np.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} must be finite and > 0 {what}, got {value}")
-    return value
-
-
-def _integer(value, name: str, minimum: int, why: str) -> int:
-    try:
-        if isinstance(value, (bool, np.bool_)):
-            raise TypeError
-        value = operator.index(value)
-    except TypeError:
-        raise ValueError(
-            f"{name} must be an integer >= {minimum} {why}, got {value!r}"
-        ) from None
-    if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum} {why}, got {value}")
-    return value
+def checked_arguments(h_rms, m2, hurst, rolloff, scales, points_per_min_wavelength,
+                      amplitudes) -> tuple:
+    """The generator's arguments checked (the one place of their rules, which a
+    study's [profile] section uses too), in the same order; ParameterError
+    names a bad one."""
+    checked = (
+        checks.positive("h_rms", h_rms, " (m)"),
+        checks.positive("m2", m2, " (mean square slope)"),
+        checks.fraction("hurst", hurst),
+        checks.integer("rolloff", rolloff, 1, " (roll-off number N0)"),
+        checks.integer("scales", scales, 1, " (number of scales N)"),
+        checks.integer("points_per_min_wavelength", points_per_min_wavelength, 3,
+                       " (2 puts the shortest wavelength on the Nyquist wavenumber)"),
+    )
+    if amplitudes not in AMPLITUDES:
+        raise checks.ParameterError(
+            "amplitudes", f"must be 'deterministic' or 'gaussian', got {amplitudes!r}")
+    return checked + (amplitudes,)
