@@ -22,10 +22,11 @@ except ImportError as _error:  # a source tree, or a build for another Python
 from .dimensionless import DimensionlessResult, dimensionless
 from .laws import LoadHistory, SeparationHistory, SinusoidalSeparation
 from .material import Material
+from .options import Options
 from .profile import Profile
 from .self_affine import self_affine_profile
-from .simulate import ConvergenceError, ElasticSolution, Result, elastic_contact, simulate
-
+from .simulate import (ConvergenceError, ElasticSolution, Result, elastic_contact,
+                       simulate)
 
 
 def __getattr__(name):
@@ -53,6 +54,7 @@ __all__ = [
     "LoadHistory",
     "simulate",
     "elastic_contact",
+    "Options",
     "Result",
     "ElasticSolution",
     "ConvergenceError",

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Optional, Sequence, Union
 
 import numpy as np
 from scipy.optimize import brentq
 
-from . import _core
+from . import _core, checks
 from .laws import LoadHistory, SeparationHistory, SinusoidalSeparation
 from .material import Material
+from .options import (HISTORIES, SCHEMES, SOLVE_SETTINGS, SOLVERS, STARTS, Options,
+                      resolve)
 from .profile import Profile
 
 __all__ = [
@@ -28,25 +31,7 @@ __all__ = [
 
 ConvergenceError = _core.ConvergenceError
 
-SCHEMES = ("paper", "linear")
-SOLVERS = ("cg", "active-set")
-PRECONDITIONERS = ("patch", "fft", "none")
-HISTORIES = ("recursive", "full-sum")
-STARTS = ("virgin", "relaxed")
-WARM_STARTS = ("previous-cycle", "extrapolate")
-
 Law = Union[SinusoidalSeparation, SeparationHistory, LoadHistory]
-
-
-def _check_choice(name: str, value: str, allowed: Sequence[str]) -> None:
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, "
-                         f"got {value!r}")
-
-
-def _check_tolerance(name: str, value: float) -> None:
-    if not (np.isfinite(value) and 0 < value < 1):
-        raise ValueError(f"{name} must lie in (0, 1), got {value}")
 
 
 # The paper's scheme (gamma_m = 1, DESIGN.md section 3) has a step limit; the
@@ -100,6 +85,11 @@ def _paper_step_limit(material: Material) -> float:
     return float(limit)
 
 
+def _over_paper_limit(material: Material, steps) -> np.ndarray:
+    """Which steps dt break the paper scheme's limit J(dt) <= 2 J(0) (see above)."""
+    return material.creep(steps) > 2.0 * float(material.creep(0.0))
+
+
 def _check_paper_steps(material: Material, times: np.ndarray,
                        period: Optional[float] = None) -> None:
     """Refuse a time grid with a step over the paper scheme's limit (see above).
@@ -109,11 +99,11 @@ def _check_paper_steps(material: Material, times: np.ndarray,
     message then says how to raise.
     """
     steps = np.diff(times)
-    twice_glassy = 2.0 * float(material.creep(0.0))
-    creep = material.creep(steps)
-    over = np.flatnonzero(creep > twice_glassy)
+    over = np.flatnonzero(_over_paper_limit(material, steps))
     if not over.size:
         return
+    twice_glassy = 2.0 * float(material.creep(0.0))
+    creep = material.creep(steps)
     k = int(over[0]) + 1
     limit = _paper_step_limit(material)
     if period is not None:
@@ -139,7 +129,9 @@ class Result:
     state_changes: for a periodic run to the steady state (cycles=None,
     history="recursive"), the relative change of the internal state over each
     cycle, ||X_end - X_start|| / ||X_end|| (Frobenius, over the internal
-    variables and the last pressure); None otherwise.
+    variables and the last pressure); None otherwise. options: the
+    :class:`viscorough.Options` of the run as a dict, with start "virgin",
+    "relaxed" or "state" (continued from a State).
     """
 
     time: np.ndarray
@@ -193,7 +185,7 @@ class Result:
         negative W beyond the resolution (e.g. the first cycle after a jump) is
         reported as computed, never clipped.
         """
-        _check_choice("quadrature", quadrature, ("time", "separation"))
+        checks.choice("quadrature", quadrature, ("time", "separation"))
         works = []
         for part in self.cycle_slices():
             works.append(_cycle_work(self.time[part], self.load[part],
@@ -238,15 +230,10 @@ class ElasticSolution:
     residual: float
 
 
-def _solver_options(tol: float, max_iterations: int, preconditioner: str = "patch"):
-    _check_tolerance("tol", tol)
-    if int(max_iterations) < 1:
-        raise ValueError(f"max_iterations must be >= 1, got {max_iterations}")
-    _check_choice("preconditioner", preconditioner, PRECONDITIONERS)
-    return _core.SolverOptions(
-        tol=float(tol), max_iterations=int(max_iterations),
-        preconditioner=preconditioner,
-    )
+def _core_solver_options(options: Options) -> "_core.SolverOptions":
+    """The contact-solve part of the options, as the core takes it."""
+    return _core.SolverOptions(tol=options.tol, max_iterations=options.max_iterations,
+                               preconditioner=options.preconditioner)
 
 
 def elastic_contact(
@@ -255,17 +242,19 @@ def elastic_contact(
     nu: float = 0.5,
     separation: Optional[float] = None,
     load: Optional[float] = None,
-    solver: str = "cg",
-    tol: float = 1e-10,
-    max_iterations: int = 20000,
-    preconditioner: str = "patch",
+    *,
+    options: Optional[Options] = None,
+    **settings,
 ) -> ElasticSolution:
     """Contact of the rigid profile on an elastic half-plane (modulus E, Pa).
 
     Give exactly one of separation (mean gap s > 0, m) or load (P > 0, N/m).
+    The contact solve runs with `options` (:class:`viscorough.Options`; its
+    time-stepping settings do not apply), changed by the keyword settings
+    solver, tol, max_iterations and preconditioner.
     """
     material = Material.elastic(E, nu)
-    _check_choice("solver", solver, SOLVERS)
+    options = resolve(options, settings, allowed=SOLVE_SETTINGS)
     if (separation is None) == (load is None):
         raise ValueError("give exactly one of separation or load")
     if separation is not None:
@@ -276,10 +265,9 @@ def elastic_contact(
         if not (np.isfinite(load) and load > 0):
             raise ValueError(f"load must be > 0 (N/m), got {load}")
         control, value = _core.Control.load, float(load)
-    options = _solver_options(tol, max_iterations, preconditioner)
     out = _core.solve_contact(
         profile.heights, profile.length, material.nu, 1.0 / material.E0, control,
-        value, solver, options,
+        value, options.solver, _core_solver_options(options),
     )
     pressure = out.pressure
     area = profile.spacing * np.count_nonzero(pressure > 0)
@@ -298,42 +286,100 @@ def elastic_contact(
     )
 
 
-def _check_keep_fields(keep_fields, periodic_grid: bool):
-    """keep_fields checked before anything is computed: None, a choice, or 1D times."""
-    if keep_fields is None:
-        return None
-    if isinstance(keep_fields, str):
-        _check_choice("keep_fields", keep_fields, ("all", "last-cycle"))
-        if keep_fields == "last-cycle" and not periodic_grid:
-            raise ValueError("keep_fields='last-cycle' needs a periodic law on the "
-                             "default time grid (times=None)")
-        return keep_fields
-    wanted = np.atleast_1d(np.asarray(keep_fields, dtype=float))
-    if wanted.ndim != 1 or not np.all(np.isfinite(wanted)):
-        raise ValueError("keep_fields must be None, 'all', 'last-cycle' or 1D times")
-    if periodic_grid and np.any(wanted < 0):
-        raise ValueError("keep_fields times must be >= 0 (the law starts at t = 0)")
-    return wanted
+_KEEP_CHOICES = ("all", "last-cycle")
 
 
-def _keep_indices(keep_fields, times: np.ndarray, last_cycle: Optional[slice]):
-    """Global step indices whose fields are kept."""
-    if keep_fields is None:
-        return np.zeros(0, dtype=int)
-    if isinstance(keep_fields, str):
-        _check_choice("keep_fields", keep_fields, ("all", "last-cycle"))
-        if keep_fields == "all":
+@dataclass(frozen=True, eq=False)  # arrays: no == or hash
+class _KeptFields:
+    """keep_fields, checked and resolved once: the steps whose p(x) and u(x) a
+    run keeps. choice: None, "all" or "last-cycle"; times: the times asked for
+    (the nearest steps are kept), None unless keep_fields gave times."""
+
+    choice: Optional[str] = None
+    times: Optional[np.ndarray] = None
+
+    @classmethod
+    def resolve(cls, keep_fields, periodic_grid: bool) -> "_KeptFields":
+        if keep_fields is None:
+            return cls()
+        if isinstance(keep_fields, str):
+            checks.choice("keep_fields", keep_fields, _KEEP_CHOICES)
+            if keep_fields == "last-cycle" and not periodic_grid:
+                raise ValueError("keep_fields='last-cycle' needs a periodic law on the "
+                                 "default time grid (times=None)")
+            return cls(choice=keep_fields)
+        wanted = np.atleast_1d(np.asarray(keep_fields, dtype=float))
+        if wanted.ndim != 1 or not np.all(np.isfinite(wanted)):
+            raise ValueError(
+                "keep_fields must be None, 'all', 'last-cycle' or 1D times")
+        if periodic_grid and np.any(wanted < 0):
+            raise ValueError("keep_fields times must be >= 0 (the law starts at t = 0)")
+        return cls(times=wanted)
+
+    def indices(self, times: np.ndarray, last_cycle: Optional[slice] = None):
+        """Step indices kept on a whole grid (last_cycle: its last cycle's steps)."""
+        if self.choice == "all":
             return np.arange(times.size)
-        return np.arange(times.size)[last_cycle]
-    wanted = np.atleast_1d(np.asarray(keep_fields, dtype=float))
-    if wanted.ndim != 1 or not np.all(np.isfinite(wanted)):
-        raise ValueError("keep_fields must be None, 'all', 'last-cycle' or 1D times")
-    if np.any(wanted < times[0]) or np.any(wanted > times[-1]):
-        raise ValueError(
-            f"keep_fields times must lie in [{times[0]}, {times[-1]}], the simulated "
-            "time range"
-        )
+        if self.choice == "last-cycle":
+            return np.arange(times.size)[last_cycle]
+        if self.times is None:
+            return np.zeros(0, dtype=int)
+        if np.any(self.times < times[0]) or np.any(self.times > times[-1]):
+            raise ValueError(f"keep_fields times must lie in [{times[0]}, "
+                             f"{times[-1]}], the simulated time range")
+        return _nearest(times, self.times)
+
+    def in_cycle(self, cycle_times: np.ndarray, dt: float):
+        """Indices kept among one cycle's steps (phases 1..n) of a run to the
+        steady state: a time asked for belongs to the cycle whose steps lie
+        within dt/2 of it."""
+        if self.choice is not None:
+            return np.arange(cycle_times.size)
+        if self.times is None:
+            return np.zeros(0, dtype=int)
+        inside = self.times[(self.times > cycle_times[0] - dt / 2)
+                            & (self.times <= cycle_times[-1] + dt / 2)]
+        return _nearest(cycle_times, inside)
+
+    def at_start(self, dt: float) -> bool:
+        """Whether the step at t = 0, which opens the first cycle, is kept: for
+        "all", for "last-cycle" (until a later cycle completes), for times <= dt/2."""
+        return self.choice is not None or (self.times is not None
+                                           and bool(np.any(self.times <= dt / 2)))
+
+
+def _nearest(times: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """The indices of the steps nearest to the wanted times, each once."""
     return np.unique(np.abs(times[None, :] - wanted[:, None]).argmin(axis=1))
+
+
+@dataclass(frozen=True, eq=False)
+class _TimeGrid:
+    """Where a run steps: the given (or the law's own) times, or, for a periodic
+    law, steps_per_cycle steps per period over `cycles` periods (None: period
+    after period until the steady state)."""
+
+    times: Optional[np.ndarray] = None
+    steps_per_cycle: Optional[int] = None
+    cycles: Optional[int] = None
+
+    @classmethod
+    def of(cls, law: Law, times, cycles, options: Options) -> "_TimeGrid":
+        if times is not None:
+            times = np.asarray(times, dtype=float)
+            if times.ndim != 1 or times.size < 1 or not np.all(np.isfinite(times)):
+                raise ValueError("times must be a non-empty 1D array of finite values")
+            if np.any(np.diff(times) <= 0):
+                raise ValueError("times must be strictly increasing")
+            return cls(times=times)
+        if law.periodic:
+            return cls(steps_per_cycle=options.steps_per_cycle,
+                       cycles=checks.integer("cycles", cycles, 1, optional=True))
+        return cls(times=law.default_times())
+
+    @property
+    def periodic(self) -> bool:
+        return self.steps_per_cycle is not None
 
 
 def simulate(
@@ -341,49 +387,35 @@ def simulate(
     material: Material,
     law: Law,
     times: Optional[Sequence[float]] = None,
-    steps_per_cycle: int = 64,
+    *,
     cycles: Optional[int] = None,
-    scheme: str = "linear",
-    solver: str = "cg",
-    history: str = "recursive",
-    start: Union[str, State] = "virgin",
-    tol: float = 1e-10,
-    steady_tol: float = 1e-4,
+    start: Union[None, str, State] = None,
     keep_fields=None,
-    max_cycles: int = 200,
-    max_iterations: int = 20000,
-    preconditioner: str = "patch",
-    warm_start: str = "previous-cycle",
+    options: Optional[Options] = None,
+    **settings,
 ) -> Result:
     """Step the viscoelastic contact through the law (DESIGN.md section 3).
 
-    Time grid: `times` if given; otherwise, for a periodic law, steps_per_cycle
-    steps per period over `cycles` periods, or (cycles=None) period after period
-    until the periodic steady state: W within steady_tol (relative) of its limit
-    by the geometric-tail rule, or a cycle that brings the internal state back
-    to within steady_tol / 10 of where it started (Result.state_changes); for a
-    piecewise-linear law, its own knot times.
+    options: how it runs (:class:`viscorough.Options`; None: its defaults);
+    keyword settings (steps_per_cycle=..., tol=..., any field of Options)
+    change it for this call.
+
+    Time grid: `times` if given; otherwise, for a periodic law,
+    options.steps_per_cycle steps per period over `cycles` periods, or
+    (cycles=None) period after period until the periodic steady state (the
+    rules of Options.steady_tol; Result.state_changes); for a piecewise-linear
+    law, its own knot times.
 
     keep_fields: None, "all", "last-cycle", or times at which p(x) and u(x) are
     kept (the nearest steps).
 
-    preconditioner (solver="cg" under separation control): "patch" (two-level:
-    exact per contact patch plus patch levels; the default), "fft" (inverse
-    kernel) or "none" (plain projected CG).
-
-    start: "virgin" (unloaded body), "relaxed" (a long hold at s(0)), or a
-    State (`result.final_state` of an earlier run on the same profile and
-    material, history="recursive"): the body continues from it, and a periodic
-    run with the same steps_per_cycle takes its last cycle as the previous one
-    for the warm start. Starting a frequency's run from the steady state of a
-    neighbouring frequency reaches its own steady state in fewer cycles.
-
-    warm_start: the first guess of each contact solve. "previous-cycle" (periodic
-    law on the default grid): from the second cycle on, the last pressure plus
-    the increment the previous cycle took at the same phase, exact once the
-    cycle is steady; before that, and for any other grid, the linear
-    extrapolation of the last two pressures ("extrapolate"). Only the iteration
-    count depends on it, never the solution (to tol).
+    start: None (options.start), "virgin" (unloaded body), "relaxed" (a long
+    hold at s(0)), or a State (`result.final_state` of an earlier run on the
+    same profile and material, history="recursive"): the body continues from
+    it, and a periodic run with the same steps_per_cycle takes its last cycle
+    as the previous one for the warm start. Starting a frequency's run from the
+    steady state of a neighbouring frequency reaches its own steady state in
+    fewer cycles.
     """
     if not isinstance(profile, Profile):
         raise TypeError("profile must be a viscorough.Profile")
@@ -392,133 +424,130 @@ def simulate(
     if not isinstance(law, (SinusoidalSeparation, SeparationHistory, LoadHistory)):
         raise TypeError("law must be a SinusoidalSeparation, SeparationHistory or "
                         "LoadHistory")
-    _check_choice("scheme", scheme, SCHEMES)
-    _check_choice("solver", solver, SOLVERS)
-    _check_choice("history", history, HISTORIES)
-    if not isinstance(start, State):
-        _check_choice("start", start, STARTS)
-    _check_tolerance("steady_tol", steady_tol)
-    _check_choice("warm_start", warm_start, WARM_STARTS)
-    options = _solver_options(tol, max_iterations, preconditioner)
-    control = _core.Control.load if law.control == "load" else _core.Control.separation
-
-    steps_per_cycle_used = None
-    if times is not None:
-        times = np.asarray(times, dtype=float)
-        if times.ndim != 1 or times.size < 1 or not np.all(np.isfinite(times)):
-            raise ValueError("times must be a non-empty 1D array of finite values")
-        if np.any(np.diff(times) <= 0):
-            raise ValueError("times must be strictly increasing")
-    elif law.periodic:
-        if int(steps_per_cycle) != steps_per_cycle or steps_per_cycle < 4:
-            raise ValueError(
-                f"steps_per_cycle must be an integer >= 4, got {steps_per_cycle}"
-            )
-        steps_per_cycle_used = int(steps_per_cycle)
-        if cycles is not None and (int(cycles) != cycles or cycles < 1):
-            raise ValueError(f"cycles must be None or an integer >= 1, got {cycles}")
-        if int(max_cycles) < 2:
-            raise ValueError(f"max_cycles must be >= 2, got {max_cycles}")
-    else:
-        times = law.default_times()
-    keep_fields = _check_keep_fields(keep_fields, steps_per_cycle_used is not None)
-    if scheme == "paper":
-        if steps_per_cycle_used is None:
-            _check_paper_steps(material, times)
-        else:
-            _check_paper_steps(material, law.period / steps_per_cycle_used
+    if start is not None and not isinstance(start, State):
+        settings = dict(settings, start=start)
+    options = resolve(options, settings)
+    grid = _TimeGrid.of(law, times, cycles, options)
+    kept = _KeptFields.resolve(keep_fields, grid.periodic)
+    if options.scheme == "paper":
+        if grid.periodic:
+            _check_paper_steps(material, law.period / grid.steps_per_cycle
                                * np.arange(2.0), period=law.period)
-
-    periodic_warm_start = steps_per_cycle_used is not None and warm_start == "previous-cycle"
-    stepper = _core.Stepper(
-        profile.heights, profile.length, material.to_core(), scheme=scheme,
-        solver=solver, history=history, solver_options=options,
-        warm_start_period=steps_per_cycle_used if periodic_warm_start else 0,
-    )
-
-    def run_chunk(chunk_times: np.ndarray, keep: np.ndarray) -> dict:
-        values = law(chunk_times)
-        return stepper.run(list(chunk_times), control, list(values), list(keep))
-
-    def initial(first_time: float) -> None:
-        value = float(law(np.asarray([first_time]))[0])
-        if isinstance(start, State):
-            # The first step (at time 0, a jump) then leaves the body as it is
-            # when the control there is the state's: s(0) = state.separation.
-            stepper.reset(_core.Start.virgin, control, value)
-            stepper.set_state(start.internal_state)
-            if (periodic_warm_start and start.cycle_pressures is not None
-                    and start.steps_per_cycle == steps_per_cycle_used):
-                stepper.seed_warm_start(start.cycle_pressures)
-            return
-        stepper.reset(_core.Start.relaxed if start == "relaxed" else _core.Start.virgin,
-                      control, value)
-
-    chunks = []
-    completed_cycles = None
-    state_changes = None
-    if steps_per_cycle_used is None:
-        initial(float(times[0]))
-        keep = _keep_indices(keep_fields, times, None)
-        chunks.append((times, run_chunk(times, keep)))
-    else:
-        n = steps_per_cycle_used
-        dt = law.period / n
-        initial(0.0)
-        if cycles is not None:
-            times = dt * np.arange(int(cycles) * n + 1)
-            last = slice((int(cycles) - 1) * n, int(cycles) * n + 1)
-            keep = _keep_indices(keep_fields, times, last)
-            chunks.append((times, run_chunk(times, keep)))
-            completed_cycles = int(cycles)
         else:
-            chunks, completed_cycles, state_changes = _run_to_steady_state(
-                run_chunk, law, dt, n, steady_tol, int(max_cycles), keep_fields,
-                stepper.state if history == "recursive" else None, tol=tol,
-            )
+            _check_paper_steps(material, grid.times)
 
-    def gather(key):
-        return np.concatenate([getattr(record, key) for _, record in chunks])
+    run = _Run(profile, material, law, options, grid,
+               start if isinstance(start, State) else None)
+    if not grid.periodic:
+        run.begin(float(grid.times[0]))
+        run.step(grid.times, kept.indices(grid.times))
+    elif grid.cycles is not None:
+        n, cycles = grid.steps_per_cycle, grid.cycles
+        run.begin(0.0)
+        times = law.period / n * np.arange(cycles * n + 1)
+        run.step(times, kept.indices(times, slice((cycles - 1) * n, cycles * n + 1)))
+        run.completed_cycles = cycles
+    else:
+        run.begin(0.0)
+        _run_to_steady_state(run, kept)
+    return run.result(start)
 
-    all_times = gather("time")
-    pressure = [record.pressure for _, record in chunks if record.pressure.size]
-    displacement = [
-        record.displacement for _, record in chunks if record.displacement.size
-    ]
-    field_times = np.concatenate(
-        [chunk_times[record.field_steps.astype(int)] for chunk_times, record in chunks]
-    )
-    n_points = profile.size
-    final_state = None
-    if history == "recursive":
-        cycle_pressures = stepper.last_cycle_pressures() if periodic_warm_start else None
-        final_state = State(
-            internal_state=stepper.state(), separation=float(gather("separation")[-1]),
-            cycle_pressures=cycle_pressures if cycle_pressures is not None
-            and cycle_pressures.size else None,
-            steps_per_cycle=steps_per_cycle_used,
+
+class _Run:
+    """One simulation's Stepper and the chunks of steps it has run: (times,
+    RunRecord) pairs, in order."""
+
+    def __init__(self, profile: Profile, material: Material, law: Law,
+                 options: Options, grid: _TimeGrid, state: Optional[State]):
+        self.profile, self.material, self.law = profile, material, law
+        self.options, self.grid, self.state = options, grid, state
+        self.control = (_core.Control.load if law.control == "load"
+                        else _core.Control.separation)
+        # The previous-cycle warm start needs cycles of equal steps.
+        self.cycle_warm_start = grid.periodic and options.warm_start == "previous-cycle"
+        self.stepper = _core.Stepper(
+            profile.heights, profile.length, material.to_core(), scheme=options.scheme,
+            solver=options.solver, history=options.history,
+            solver_options=_core_solver_options(options),
+            warm_start_period=grid.steps_per_cycle if self.cycle_warm_start else 0,
         )
-    return Result(
-        time=all_times,
-        separation=gather("separation"),
-        load=gather("load"),
-        contact_area=gather("contact_area"),
-        iterations=gather("iterations"),
-        residual=gather("residual"),
-        pressure=np.vstack(pressure) if pressure else np.zeros((0, n_points)),
-        displacement=np.vstack(displacement) if displacement else np.zeros((0, n_points)),
-        field_times=field_times,
-        profile=profile,
-        material=material,
-        law=law,
-        steps_per_cycle=steps_per_cycle_used,
-        cycles=completed_cycles,
-        options=dict(scheme=scheme, solver=solver, history=history,
-                     start=start if isinstance(start, str) else "state",
-                     tol=tol, steady_tol=steady_tol, warm_start=warm_start),
-        final_state=final_state,
-        state_changes=state_changes,
-    )
+        self.chunks: list = []
+        self.completed_cycles: Optional[int] = None
+        self.state_changes: Optional[np.ndarray] = None
+
+    def begin(self, first_time: float) -> None:
+        """Set the body's state before the first step (at first_time)."""
+        value = float(self.law(np.asarray([first_time]))[0])
+        state = self.state
+        if state is None:
+            start = (_core.Start.relaxed if self.options.start == "relaxed"
+                     else _core.Start.virgin)
+            self.stepper.reset(start, self.control, value)
+            return
+        # The first step (at time 0, a jump) then leaves the body as it is
+        # when the control there is the state's: s(0) = state.separation.
+        self.stepper.reset(_core.Start.virgin, self.control, value)
+        self.stepper.set_state(state.internal_state)
+        if (self.cycle_warm_start and state.cycle_pressures is not None
+                and state.steps_per_cycle == self.grid.steps_per_cycle):
+            self.stepper.seed_warm_start(state.cycle_pressures)
+
+    def step(self, times: np.ndarray, keep: np.ndarray) -> "_core.RunRecord":
+        """Step through `times`, keeping the fields of the steps `keep` (indices
+        into times); the record is appended to the chunks and returned."""
+        record = self.stepper.run(list(times), self.control, list(self.law(times)),
+                                  list(keep))
+        self.chunks.append((times, record))
+        return record
+
+    def internal_state(self) -> Optional[np.ndarray]:
+        """The internal state now (None for history="full-sum", which has none)."""
+        return self.stepper.state() if self.options.history == "recursive" else None
+
+    def result(self, start: Union[None, str, State]) -> Result:
+        chunks, options, profile = self.chunks, self.options, self.profile
+
+        def gather(key):
+            return np.concatenate([getattr(record, key) for _, record in chunks])
+
+        def fields(key):
+            rows = [getattr(record, key) for _, record in chunks
+                    if getattr(record, key).size]
+            return np.vstack(rows) if rows else np.zeros((0, profile.size))
+
+        field_times = np.concatenate(
+            [times[record.field_steps.astype(int)] for times, record in chunks])
+        final_state = None
+        if options.history == "recursive":
+            cycle_pressures = (self.stepper.last_cycle_pressures()
+                               if self.cycle_warm_start else None)
+            final_state = State(
+                internal_state=self.stepper.state(),
+                separation=float(gather("separation")[-1]),
+                cycle_pressures=cycle_pressures if cycle_pressures is not None
+                and cycle_pressures.size else None,
+                steps_per_cycle=self.grid.steps_per_cycle,
+            )
+        return Result(
+            time=gather("time"),
+            separation=gather("separation"),
+            load=gather("load"),
+            contact_area=gather("contact_area"),
+            iterations=gather("iterations"),
+            residual=gather("residual"),
+            pressure=fields("pressure"),
+            displacement=fields("displacement"),
+            field_times=field_times,
+            profile=profile,
+            material=self.material,
+            law=self.law,
+            steps_per_cycle=self.grid.steps_per_cycle,
+            cycles=self.completed_cycles,
+            options=dict(dataclasses.asdict(options),
+                         start="state" if isinstance(start, State) else options.start),
+            final_state=final_state,
+            state_changes=self.state_changes,
+        )
 
 
 # W of a cycle is resolved only as well as the contact solves resolve the
@@ -611,59 +640,44 @@ STATE_CHANGE_FRACTION = 0.1
 
 
 def _periodic(state_change, steady_tol) -> bool:
-    return state_change is not None and state_change <= STATE_CHANGE_FRACTION * steady_tol
+    return (state_change is not None
+            and state_change <= STATE_CHANGE_FRACTION * steady_tol)
 
 
-def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fields,
-                         cycle_state=None, tol=0.0):
+def _run_to_steady_state(run: _Run, kept: _KeptFields) -> None:
     """Cycle after cycle until the steady state: W within steady_tol of its limit
     (:func:`_steady`), or a cycle that brings the internal state back to where it
-    started (`cycle_state` reads it; :func:`_periodic`). After a transient that
+    started (:func:`_periodic`; history="recursive" only). After a transient that
     dies within a cycle (low Omega) that takes two cycles where the W rule takes
-    three.
+    three. Sets run.completed_cycles and run.state_changes.
 
     Requested fields are kept as each cycle runs; with "last-cycle" the previous
     cycle's fields are dropped when a new cycle completes.
     """
-    chunks = []
-    first = np.zeros(1)
-    # The step at t = 0 opens the first cycle: its fields are wanted for "all",
-    # for "last-cycle" (until a later cycle completes) and for times <= dt/2.
-    keep_first = isinstance(keep_fields, str) or (
-        keep_fields is not None and np.any(keep_fields <= dt / 2)
-    )
-    chunks.append((first, run_chunk(first, np.zeros(int(keep_first), dtype=int))))
+    n = run.grid.steps_per_cycle
+    dt = run.law.period / n
+    steady_tol, max_cycles = run.options.steady_tol, run.options.max_cycles
+    first = run.step(np.zeros(1), np.zeros(int(kept.at_start(dt)), dtype=int))
     works, state_changes = [], []
-    state = cycle_state() if cycle_state is not None else None
-    previous_tail = (chunks[0][1].load[-1], chunks[0][1].separation[-1])
+    state = run.internal_state()
+    previous_tail = (first.load[-1], first.separation[-1])
     for cycle in range(max_cycles):
         cycle_times = dt * np.arange(cycle * n + 1, (cycle + 1) * n + 1)
-        if keep_fields is None:
-            keep = np.zeros(0, dtype=int)
-        elif isinstance(keep_fields, str):
-            _check_choice("keep_fields", keep_fields, ("all", "last-cycle"))
-            keep = np.arange(n)
-        else:
-            wanted = np.atleast_1d(np.asarray(keep_fields, dtype=float))
-            inside = wanted[(wanted > cycle_times[0] - dt / 2)
-                            & (wanted <= cycle_times[-1] + dt / 2)]
-            keep = np.unique(np.abs(cycle_times[None, :] - inside[:, None]).argmin(1))
-        record = run_chunk(cycle_times, keep)
-        if isinstance(keep_fields, str) and keep_fields == "last-cycle":
+        record = run.step(cycle_times, kept.in_cycle(cycle_times, dt))
+        if kept.choice == "last-cycle":
             # Only the final cycle's fields are wanted, both ends included (as in
             # Result.cycle_slices): keep the previous chunk's last step only.
-            for _, older in chunks[:-1]:
+            for _, older in run.chunks[:-2]:
                 _drop_fields(older, keep_last=False)
-            _drop_fields(chunks[-1][1], keep_last=True)
-        chunks.append((cycle_times, record))
+            _drop_fields(run.chunks[-2][1], keep_last=True)
         load = np.concatenate([[previous_tail[0]], record.load])
         separation = np.concatenate([[previous_tail[1]], record.separation])
         times = np.concatenate([[cycle_times[0] - dt], cycle_times])
         previous_tail = (load[-1], separation[-1])
-        works.append(_cycle_work(times, load, separation, law, tol=tol))
+        works.append(_cycle_work(times, load, separation, run.law, tol=run.options.tol))
         change = None
         if state is not None:
-            new_state = cycle_state()
+            new_state = run.internal_state()
             # Sums of squares, not np.linalg.norm: its BLAS call wakes
             # OpenBLAS threads that then spin against the solver (measured: a
             # study case 70 % slower).
@@ -672,8 +686,9 @@ def _run_to_steady_state(run_chunk, law, dt, n, steady_tol, max_cycles, keep_fie
             state_changes.append(change)
             state = new_state
         if _steady(works, steady_tol) or _periodic(change, steady_tol):
-            return chunks, len(works), (np.asarray(state_changes)
-                                        if state is not None else None)
+            run.completed_cycles = len(works)
+            run.state_changes = np.asarray(state_changes) if state is not None else None
+            return
     _, why = _steady_verdict(works, steady_tol)
     if state is None:
         state_rule = ("the state rule is off (it needs history='recursive', "

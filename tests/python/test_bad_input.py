@@ -273,5 +273,14 @@ def test_elastic_iteration_cap_raises_convergence_error(profile):
 
 
 def test_max_iterations_must_be_positive(profile):
-    with pytest.raises(ValueError, match=r"^max_iterations must be >= 1"):
+    # The message says "an integer" since one check (viscorough.Options) serves
+    # every caller; 1.5 was truncated to 1 before it.
+    with pytest.raises(ValueError, match=r"^max_iterations must be an integer >= 1"):
         vr.elastic_contact(profile, E=1e6, separation=1e-6, max_iterations=0)
+
+
+@pytest.mark.parametrize("name, value", [("max_iterations", 1.5),
+                                         ("max_cycles", 2.5), ("max_cycles", 1)])
+def test_counts_are_integers_not_truncated(profile, law, name, value):
+    with pytest.raises(ValueError, match=rf"^{name} must be an integer >= "):
+        vr.simulate(profile, paper_material(), law, cycles=None, **{name: value})
