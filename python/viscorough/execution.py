@@ -120,7 +120,6 @@ def run_case(study: Study, point: int, realization: int) -> CaseResult:
     material = study.material.build()
     tau = study.material.tau
     h_rms = profile.h_rms
-    options = study.solver.simulate_options()
     cycles_used = {}
     steady_states = {}  # Omega -> the State at the end of its steady cycle
 
@@ -128,13 +127,14 @@ def run_case(study: Study, point: int, realization: int) -> CaseResult:
         law = SinusoidalSeparation.from_dimensionless(
             study.law.s0, study.law.ds, omega, h_rms, tau
         )
-        run_options = dict(options)
-        if steady_states and options.get("history", "recursive") == "recursive":
+        start = None  # the study's: study.solver.start
+        if steady_states:  # only history="recursive" runs end in a State
             # Continuation in Omega: start from the steady state of the nearest
             # frequency done (the same limit, within steady_tol, in fewer cycles).
             nearest = min(steady_states, key=lambda done: abs(np.log(done / omega)))
-            run_options["start"] = steady_states[nearest]
-        result = simulate(profile, material, law, cycles=None, **run_options)
+            start = steady_states[nearest]
+        result = simulate(profile, material, law, cycles=None, start=start,
+                          options=study.solver)
         cycles_used[omega] = result.cycles
         if result.final_state is not None:
             steady_states[omega] = result.final_state

@@ -18,36 +18,35 @@ amplitudes realization r has the same phases everywhere: changing h_rms only
 scales its heights (and its period with them), changing m2 only its period,
 and changing H only the amplitudes' slope. The parameter points therefore
 compare the same profiles (paired samples).
+
+Where the parts live: the sections and their checks in
+:mod:`viscorough.study_sections` (re-exported here), reading and writing study
+files in :mod:`viscorough.study_file`; this module holds the study itself: its
+cases, profiles and canonical form (the fingerprint a store checks).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import hashlib
 import inspect
 import itertools
 import json
 import math
-import os
-import re
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, Hashable, List, Optional, Tuple
 
 import numpy as np
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python < 3.11
-    import tomli as tomllib
-
-from .material import Material
+from . import checks
+from .options import Options
 from .profile import Profile
-from .search import METHODS as SEARCH_METHODS
 from .search import coarse_grid, find_peak
-from .simulate import SCHEMES, SOLVERS, STARTS, _paper_step_limit
+from .simulate import _over_paper_limit, _paper_step_limit
+from .study_file import SECTIONS, read_study, write_study
+from .study_sections import (GridSpec, LawSpec, MaterialSpec, Point, ProfileSpec,
+                             SearchSpec, SolverSpec, StudyError, keys_of)
 
 __all__ = [
     "Study",
@@ -74,388 +73,16 @@ PAPER_OMEGA = tuple(sorted(set(
 # How many grid steps find_peak may extend its bracket below omega_min (as
 # execution.run_case calls it, with the default).
 _SEARCH_EXTEND = inspect.signature(find_peak).parameters["extend"].default
-_GRID_MODES = ("one-at-a-time", "product")
-# Profile keys that only a measured (file) or only a generated profile uses.
-_FILE_KEYS = ("file", "unit", "length", "detrend")
-_GENERATOR_KEYS = ("h_rms", "m2", "hurst", "rolloff", "scales",
-                   "points_per_min_wavelength", "amplitudes")
-_AMPLITUDES = ("deterministic", "gaussian")
-_UNITS = ("m", "mm", "um", "µm", "nm")
-_DETRENDS = ("tilt", "mean")
-
-
-class StudyError(ValueError):
-    """A study that cannot be used; names the key (and, from a file, the line)."""
-
-    def __init__(self, message: str, key: Optional[str] = None,
-                 line: Optional[int] = None, source: Optional[str] = None):
-        self.message = message
-        self.key = key
-        self.line = line
-        self.source = source
-        super().__init__(self._text())
-
-    def _text(self) -> str:
-        where = ""
-        if self.source is not None:
-            where = f"{self.source}:{self.line}: " if self.line else f"{self.source}: "
-        elif self.line:
-            where = f"line {self.line}: "
-        what = f"{self.key}: " if self.key else ""
-        return f"{where}{what}{self.message}"
-
-    def located(self, key: Optional[str], line: Optional[int],
-                source: Optional[str]) -> "StudyError":
-        return StudyError(self.message, key=self.key or key,
-                          line=self.line or line, source=self.source or source)
-
-
-# ----------------------------------------------------------------------------
-# Value checks: each raises StudyError naming the key.
-
-
-def _number(key: str, value, *, positive=False, nonnegative=False, finite=True,
-            minimum=None, maximum=None, open_interval=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
-                                                         np.integer)):
-        raise StudyError(f"must be a number, got {value!r}", key)
-    value = float(value)
-    if finite and not math.isfinite(value):
-        raise StudyError(f"must be finite, got {value}", key)
-    if positive and not value > 0:
-        raise StudyError(f"must be > 0, got {value}", key)
-    if nonnegative and not value >= 0:
-        raise StudyError(f"must be >= 0, got {value}", key)
-    if minimum is not None and maximum is not None and open_interval:
-        if not minimum < value < maximum:
-            raise StudyError(f"must lie in ({minimum}, {maximum}), got {value}", key)
-    return value
-
-
-def _integer(key: str, value, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise StudyError(f"must be an integer >= {minimum}, got {value!r}", key)
-    value = int(value)
-    if value < minimum:
-        raise StudyError(f"must be an integer >= {minimum}, got {value}", key)
-    return value
-
-
-def _choice(key: str, value, allowed) -> str:
-    if value not in allowed:
-        raise StudyError(
-            f"must be one of {', '.join(map(repr, allowed))}, got {value!r}", key
-        )
-    return value
-
-
-def _string(key: str, value) -> str:
-    if not isinstance(value, str):
-        raise StudyError(f"must be a string, got {value!r}", key)
-    return value
-
-
-def _numbers(key: str, values, **checks) -> tuple:
-    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
-        raise StudyError(f"must be a list of numbers, got {values!r}", key)
-    values = tuple(_number(f"{key}[{i}]", v, **checks) for i, v in enumerate(values))
-    return values
-
-
-def _frozen_set(instance, name, value):
-    object.__setattr__(instance, name, value)
-
-
-# ----------------------------------------------------------------------------
-# The parts of a study
-
-
-@dataclass(frozen=True)
-class MaterialSpec:
-    """The solid (SI units).
-
-    Either the paper's standard linear solid (E0, E_inf, tau) or a Prony series
-    (E0, creep_coefficients in 1/Pa, times in s, and no E_inf; see
-    :class:`viscorough.Material`). tau is also the time unit of the groups
-    Omega = omega tau and t~ = t/tau; for a Prony series it defaults to the
-    first Prony time. No modulus or time has a default: the solid is the
-    study's physics. nu defaults to 0.5 (incompressible, as the paper and
-    :class:`viscorough.Material`).
-    """
-
-    E0: Optional[float] = None
-    E_inf: Optional[float] = None
-    tau: Optional[float] = None
-    nu: float = 0.5
-    creep_coefficients: Optional[tuple] = None
-    times: Optional[tuple] = None
-
-    def __post_init__(self):
-        if self.E0 is None:
-            raise StudyError("missing: the relaxed (rubbery) modulus (Pa)",
-                             "material.E0")
-        _frozen_set(self, "E0", _number("material.E0", self.E0, positive=True))
-        _frozen_set(self, "nu", _number("material.nu", self.nu))
-        prony = self.creep_coefficients is not None or self.times is not None
-        if prony:
-            if self.creep_coefficients is None or self.times is None:
-                raise StudyError("a Prony series needs both creep_coefficients and "
-                                 "times", "material")
-            if self.E_inf is not None:
-                raise StudyError("give either E_inf (standard linear solid) or "
-                                 "creep_coefficients and times (Prony series), not "
-                                 "both", "material.E_inf")
-            _frozen_set(self, "creep_coefficients", _numbers(
-                "material.creep_coefficients", self.creep_coefficients,
-                nonnegative=True))
-            _frozen_set(self, "times", _numbers("material.times", self.times,
-                                                positive=True))
-            if self.tau is None:
-                if not self.times:
-                    raise StudyError("an elastic Prony series (no terms) needs tau, "
-                                     "the time unit of Omega", "material.tau")
-                _frozen_set(self, "tau", self.times[0])
-        else:
-            if self.E_inf is None:
-                raise StudyError("missing: give E_inf (Pa) and tau (s), or "
-                                 "creep_coefficients and times", "material.E_inf")
-            _frozen_set(self, "E_inf", _number("material.E_inf", self.E_inf,
-                                               positive=True))
-            if self.tau is None:
-                raise StudyError("missing: the relaxation time (s)", "material.tau")
-        _frozen_set(self, "tau", _number("material.tau", self.tau, positive=True))
-        try:
-            self.build()
-        except ValueError as error:
-            raise StudyError(str(error), "material") from None
-
-    def build(self) -> Material:
-        if self.creep_coefficients is not None:
-            return Material.prony(self.E0, self.creep_coefficients, self.times,
-                                  nu=self.nu)
-        return Material.standard_linear_solid(self.E0, self.E_inf, self.tau, nu=self.nu)
-
-
-@dataclass(frozen=True)
-class ProfileSpec:
-    """The rigid profile: self-affine statistics (paper Eqs. 8-11) or a file.
-
-    Generated: h_rms (m), m2, hurst, rolloff N0, scales N, points on the
-    shortest wavelength, amplitudes "deterministic" (paper) or "gaussian"; the
-    grid has points_per_min_wavelength * rolloff * scales points.
-
-    Measured: ``file`` (two-column x, h text/CSV or .npy, read with
-    :meth:`viscorough.Profile.from_file` with ``unit``, ``length`` and
-    ``detrend``); one realization; a grid may then scale h_rms (heights) and m2
-    (period), not H. h_rms, m2 and hurst are left out: the file sets them.
-    """
-
-    h_rms: Optional[float] = None
-    m2: Optional[float] = None
-    hurst: Optional[float] = None
-    rolloff: int = 4
-    scales: int = 128
-    points_per_min_wavelength: int = 32
-    amplitudes: str = "deterministic"
-    file: Optional[str] = None
-    unit: str = "m"
-    length: Optional[float] = None
-    detrend: str = "tilt"
-
-    def __post_init__(self):
-        if self.file is None:
-            for name in ("h_rms", "m2", "hurst"):
-                if getattr(self, name) is None:
-                    raise StudyError("missing (or give a profile file)",
-                                     f"profile.{name}")
-            _frozen_set(self, "h_rms", _number("profile.h_rms", self.h_rms,
-                                               positive=True))
-            _frozen_set(self, "m2", _number("profile.m2", self.m2, positive=True))
-            hurst = _number("profile.hurst", self.hurst)
-            if not 0 < hurst < 1:
-                raise StudyError(f"must lie in (0, 1), got {hurst}", "profile.hurst")
-            _frozen_set(self, "hurst", hurst)
-            _frozen_set(self, "rolloff", _integer("profile.rolloff", self.rolloff, 1))
-            _frozen_set(self, "scales", _integer("profile.scales", self.scales, 1))
-            _frozen_set(self, "points_per_min_wavelength", _integer(
-                "profile.points_per_min_wavelength", self.points_per_min_wavelength,
-                3))
-            _choice("profile.amplitudes", self.amplitudes, _AMPLITUDES)
-        else:
-            _string("profile.file", self.file)
-            for name in ("h_rms", "m2", "hurst"):
-                if getattr(self, name) is not None:
-                    raise StudyError("leave it out with a profile file: the file "
-                                     "sets it (scale it with a [grid])",
-                                     f"profile.{name}")
-            _choice("profile.unit", self.unit, _UNITS)
-            _choice("profile.detrend", self.detrend, _DETRENDS)
-            if self.length is not None:
-                _frozen_set(self, "length", _number("profile.length", self.length,
-                                                    positive=True))
-
-    @property
-    def grid_points(self) -> Optional[int]:
-        if self.file is not None:
-            return None
-        return self.points_per_min_wavelength * self.rolloff * self.scales
-
-
-@dataclass(frozen=True)
-class LawSpec:
-    """Paper Eq. 12: s~(t~) = s0 - ds sin(Omega t~), in units of h_rms.
-
-    Both are required (the paper's are s0 = 0.35, ds = 0.035).
-    """
-
-    s0: Optional[float] = None
-    ds: Optional[float] = None
-
-    def __post_init__(self):
-        for name, what in (("s0", "the mean separation s~0 = s0/h_rms"),
-                           ("ds", "the amplitude ds~ = ds/h_rms")):
-            if getattr(self, name) is None:
-                raise StudyError(f"missing: {what}", f"law.{name}")
-        _frozen_set(self, "s0", _number("law.s0", self.s0, positive=True))
-        _frozen_set(self, "ds", _number("law.ds", self.ds))
-        if not self.s0 - abs(self.ds) > 0:
-            raise StudyError(f"need s0 - |ds| > 0 (the mean gap stays positive), got "
-                             f"s0 = {self.s0}, ds = {self.ds}", "law.ds")
-
-
-@dataclass(frozen=True)
-class GridSpec:
-    """Parameter values to vary (h_rms in m); empty lists vary nothing."""
-
-    h_rms: tuple = ()
-    m2: tuple = ()
-    hurst: tuple = ()
-    mode: str = "one-at-a-time"
-
-    def __post_init__(self):
-        _frozen_set(self, "h_rms", _numbers("grid.h_rms", self.h_rms, positive=True))
-        _frozen_set(self, "m2", _numbers("grid.m2", self.m2, positive=True))
-        hurst = _numbers("grid.hurst", self.hurst)
-        for i, value in enumerate(hurst):
-            if not 0 < value < 1:
-                raise StudyError(f"must lie in (0, 1), got {value}", f"grid.hurst[{i}]")
-        _frozen_set(self, "hurst", hurst)
-        for name in ("h_rms", "m2", "hurst"):
-            values = getattr(self, name)
-            if len(set(values)) != len(values):
-                raise StudyError(f"values repeat: {list(values)}", f"grid.{name}")
-        _choice("grid.mode", self.mode, _GRID_MODES)
-
-    @property
-    def parameters(self) -> tuple:
-        return tuple(name for name in ("h_rms", "m2", "hurst") if getattr(self, name))
-
-
-@dataclass(frozen=True)
-class SearchSpec:
-    """W~_max and its Omega (:func:`viscorough.search.find_peak`).
-
-    A coarse grid from omega_min to omega_max with points_per_decade points per
-    decade of Omega brackets the maximum (together with the study's own omega
-    values); in log10 Omega, successive parabolic interpolation
-    (method="parabolic") or a bounded Brent search ("brent") then locates it to
-    ``tolerance`` (in log10 Omega: 0.01 is 2.3 % in Omega). At most
-    max_evaluations simulations per case for the whole search.
-    """
-
-    enabled: bool = True
-    omega_min: float = 0.1
-    omega_max: float = 100.0
-    points_per_decade: int = 3
-    tolerance: float = 0.01
-    max_evaluations: int = 40
-    method: str = "parabolic"
-
-    def __post_init__(self):
-        if not isinstance(self.enabled, bool):
-            raise StudyError(f"must be true or false, got {self.enabled!r}",
-                             "search.enabled")
-        _frozen_set(self, "omega_min", _number("search.omega_min", self.omega_min,
-                                               positive=True))
-        _frozen_set(self, "omega_max", _number("search.omega_max", self.omega_max,
-                                               positive=True))
-        if not self.omega_max > self.omega_min:
-            raise StudyError(f"must be > omega_min = {self.omega_min}, got "
-                             f"{self.omega_max}", "search.omega_max")
-        _frozen_set(self, "points_per_decade", _integer(
-            "search.points_per_decade", self.points_per_decade, 1))
-        tolerance = _number("search.tolerance", self.tolerance, positive=True)
-        if not tolerance < 1:
-            raise StudyError(f"must be < 1 (decades of Omega), got {tolerance}",
-                             "search.tolerance")
-        _frozen_set(self, "tolerance", tolerance)
-        _frozen_set(self, "max_evaluations", _integer(
-            "search.max_evaluations", self.max_evaluations, 3))
-        _choice("search.method", self.method, SEARCH_METHODS)
-
-
-@dataclass(frozen=True)
-class SolverSpec:
-    """Options of :func:`viscorough.simulate` (cycles=None: to the steady state).
-
-    The defaults keep W~ within 0.5 % of its converged value (issue 4). Measured
-    against tol = 1e-10, steady_tol = 1e-7 on the paper's profiles with H = 0.6
-    and 0.9 at Omega = 1, 6.8, 46.42 and 100, the two tolerances together move
-    W~ by at most 4.5e-5 up to Omega = 6.8 and 1.3e-3 at 46.42 and 100, where
-    the transient decays at more than one rate, so that the geometric tail of
-    the steady rule is underestimated (tol = 1e-6 instead: 3.5e-5 and 1.5e-3,
-    with 17 to 24 % more CG iterations); 32 steps per cycle add at most 0.27 %
-    (Omega = 1 to 46).
-    """
-
-    steps_per_cycle: int = 32
-    scheme: str = "linear"
-    solver: str = "cg"
-    start: str = "relaxed"
-    tol: float = 3e-6
-    steady_tol: float = 1e-3
-    max_cycles: int = 200
-    max_iterations: int = 20000
-
-    def __post_init__(self):
-        _frozen_set(self, "steps_per_cycle", _integer(
-            "solver.steps_per_cycle", self.steps_per_cycle, 4))
-        _choice("solver.scheme", self.scheme, SCHEMES)
-        _choice("solver.solver", self.solver, SOLVERS)
-        _choice("solver.start", self.start, STARTS)
-        for name in ("tol", "steady_tol"):
-            value = _number(f"solver.{name}", getattr(self, name), positive=True)
-            if not value < 1:
-                raise StudyError(f"must lie in (0, 1), got {value}", f"solver.{name}")
-            _frozen_set(self, name, value)
-        _frozen_set(self, "max_cycles", _integer("solver.max_cycles",
-                                                 self.max_cycles, 2))
-        _frozen_set(self, "max_iterations", _integer(
-            "solver.max_iterations", self.max_iterations, 1))
-
-    def simulate_options(self) -> dict:
-        return dict(steps_per_cycle=self.steps_per_cycle, scheme=self.scheme,
-                    solver=self.solver, start=self.start, tol=self.tol,
-                    steady_tol=self.steady_tol, max_cycles=self.max_cycles,
-                    max_iterations=self.max_iterations)
-
 
 # The paper's solid and law (DESIGN.md section 7): Study's defaults in Python.
 _PAPER_MATERIAL = MaterialSpec(E0=1e6, E_inf=1e7, tau=0.1, nu=0.5)
 _PAPER_LAW = LawSpec(s0=0.35, ds=0.035)
 
-
-@dataclass(frozen=True)
-class Point:
-    """One parameter point: h_rms (m), m2, H (NaN for a measured profile)."""
-
-    h_rms: float
-    m2: float
-    hurst: float
-
-
-# ----------------------------------------------------------------------------
-# The study
+# Keys added to a section after studies had been stored: written (to the
+# canonical form, hence the fingerprint, and to the TOML) only where they differ
+# from their defaults, so that every earlier study keeps the fingerprint that
+# its store checks before resuming.
+_LATER_KEYS = {"solver": ("preconditioner", "history", "warm_start")}
 
 
 @dataclass(frozen=True)
@@ -467,7 +94,8 @@ class Study:
     description are labels; they do not count as a change of the study.
     material and law default to the paper's (DESIGN.md section 7) when a study
     is built in Python; a study file must give its [material], [profile] and
-    [law] (:meth:`from_toml`).
+    [law] (:meth:`from_toml`). solver: a :class:`SolverSpec`, or a
+    :class:`viscorough.Options` (taken key by key, its defaults included).
     """
 
     profile: ProfileSpec
@@ -483,22 +111,24 @@ class Study:
     description: str = ""
 
     def __post_init__(self):
-        for name, kind in (("profile", ProfileSpec), ("material", MaterialSpec),
-                           ("law", LawSpec), ("grid", GridSpec),
-                           ("search", SearchSpec), ("solver", SolverSpec)):
+        if type(self.solver) is Options:  # simulate's options, key by key
+            object.__setattr__(self, "solver", SolverSpec(**{
+                name: getattr(self.solver, name) for name in Options.names()}))
+        for name, kind in SECTIONS.items():
             if not isinstance(getattr(self, name), kind):
                 raise StudyError(f"must be a {kind.__name__}", name)
-        omega = _numbers("frequencies.omega", self.omega, positive=True)
-        if not omega:
-            raise StudyError("give at least one Omega", "frequencies.omega")
-        if len(set(omega)) != len(omega):
-            raise StudyError(f"values repeat: {list(omega)}", "frequencies.omega")
-        _frozen_set(self, "omega", tuple(sorted(omega)))
-        _frozen_set(self, "realizations", _integer("realizations",
-                                                   self.realizations, 1))
-        _frozen_set(self, "seed", _integer("seed", self.seed, 0))
-        _string("name", self.name)
-        _string("description", self.description)
+        with keys_of(""):
+            omega = checks.each("frequencies.omega", self.omega, checks.positive)
+            if not omega:
+                raise StudyError("give at least one Omega", "frequencies.omega")
+            if len(set(omega)) != len(omega):
+                raise StudyError(f"values repeat: {list(omega)}", "frequencies.omega")
+            object.__setattr__(self, "omega", tuple(sorted(omega)))
+            object.__setattr__(self, "realizations",
+                               checks.integer("realizations", self.realizations, 1))
+            object.__setattr__(self, "seed", checks.integer("seed", self.seed, 0))
+            checks.text("name", self.name)
+            checks.text("description", self.description)
         if self.solver.scheme == "paper":
             self._check_paper_steps()
         if self.profile.file is not None:
@@ -515,7 +145,6 @@ class Study:
         its proof: viscorough.simulate); the largest step is a cycle's at the
         lowest Omega a case computes: the list's, or the search's reach."""
         material = self.material.build()
-        twice_glassy = 2.0 * float(material.creep(0.0))
         lowest, which = min(self.omega), "the lowest of frequencies.omega"
         if self.search.enabled:
             grid = coarse_grid(self.search.omega_min, self.search.omega_max,
@@ -527,7 +156,7 @@ class Study:
                          f"extended by {_SEARCH_EXTEND} grid steps)")
         period = 2.0 * math.pi * self.material.tau / lowest
         steps = self.solver.steps_per_cycle
-        if float(material.creep(period / steps)) <= twice_glassy:
+        if not _over_paper_limit(material, period / steps):
             return
         limit = _paper_step_limit(material)
         raise StudyError(
@@ -542,7 +171,7 @@ class Study:
     def base_point(self) -> Point:
         if self.profile.file is None:
             return Point(self.profile.h_rms, self.profile.m2, self.profile.hurst)
-        measured = self._measured_profile()
+        measured = self.measured_profile()
         return Point(measured.h_rms, measured.m2, float("nan"))
 
     def points(self) -> List[Point]:
@@ -575,7 +204,7 @@ class Study:
         """The profile of one case."""
         target = self.points()[point]
         if self.profile.file is not None:
-            measured = self._measured_profile()
+            measured = self.measured_profile()
             height = target.h_rms / measured.h_rms
             # m2 ~ (height / length)^2: the period follows the slope and the height.
             length = height * math.sqrt(measured.m2 / target.m2)
@@ -613,7 +242,8 @@ class Study:
                 spec.points_per_min_wavelength, spec.amplitudes,
                 self.seed_of(realization))
 
-    def _measured_profile(self) -> Profile:
+    def measured_profile(self) -> Profile:
+        """The profile file, read (a StudyError naming profile.file if it cannot be)."""
         spec = self.profile
         try:
             return Profile.from_file(spec.file, length=spec.length, unit=spec.unit,
@@ -626,11 +256,13 @@ class Study:
 
     def to_dict(self) -> Dict[str, Any]:
         """Nested plain data (the TOML layout); None values are left out."""
-        def section(spec, leave_out=()) -> dict:
+        def section(spec, name, leave_out=()) -> dict:
+            later = _LATER_KEYS.get(name, ())
             out = {}
             for item in dataclasses.fields(spec):
                 value = getattr(spec, item.name)
-                if value is None or item.name in leave_out:
+                if value is None or item.name in leave_out or (
+                        item.name in later and value == item.default):
                     continue
                 out[item.name] = list(value) if isinstance(value, tuple) else value
             return out
@@ -640,14 +272,15 @@ class Study:
             "description": self.description,
             "realizations": self.realizations,
             "seed": self.seed,
-            "material": section(self.material),
-            "profile": section(self.profile, _FILE_KEYS if self.profile.file is None
-                               else _GENERATOR_KEYS),
-            "law": section(self.law),
+            "material": section(self.material, "material"),
+            "profile": section(self.profile, "profile",
+                               ProfileSpec.FILE_KEYS if self.profile.file is None
+                               else ProfileSpec.GENERATOR_KEYS),
+            "law": section(self.law, "law"),
             "frequencies": {"omega": list(self.omega)},
-            "grid": section(self.grid),
-            "search": section(self.search),
-            "solver": section(self.solver),
+            "grid": section(self.grid, "grid"),
+            "search": section(self.search, "search"),
+            "solver": section(self.solver, "solver"),
         }
 
     def canonical(self) -> Dict[str, Any]:
@@ -673,17 +306,7 @@ class Study:
 
     def to_toml(self) -> str:
         """The study as a TOML document (:meth:`from_toml_text` reads it back)."""
-        data = self.to_dict()
-        lines = ["# viscorough study (SI units; s0, ds and Omega dimensionless)"]
-        for key in ("name", "description", "realizations", "seed"):
-            lines.append(f"{key} = {_toml_value(data[key])}")
-        for name in ("material", "profile", "law", "frequencies", "grid", "search",
-                     "solver"):
-            lines.append("")
-            lines.append(f"[{name}]")
-            for key, value in data[name].items():
-                lines.append(f"{key} = {_toml_value(value)}")
-        return "\n".join(lines) + "\n"
+        return write_study(self.to_dict())
 
     def replace(self, **changes) -> "Study":
         """A copy with top-level fields or dotted section fields changed, e.g.
@@ -717,22 +340,7 @@ class Study:
     def from_toml_text(cls, text: str, source: str = "<study>",
                        base_dir=None) -> "Study":
         """Parse TOML text; ``base_dir`` resolves a relative profile file."""
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as error:
-            match = re.search(r"at line (\d+)", str(error))
-            raise StudyError(f"not valid TOML: {error}", source=source,
-                             line=int(match.group(1)) if match else None) from None
-        lines = _key_lines(text)
-        try:
-            study = _study_from_data(data, base_dir)
-            if study.profile.file is not None:
-                # Read now, so that a missing or unusable file is named with
-                # this study file and the line of its key.
-                study._measured_profile()
-        except StudyError as error:
-            raise error.located(None, _line_of(lines, error.key), source) from None
-        return study
+        return read_study(cls, text, source=source, base_dir=base_dir)
 
     @classmethod
     def paper(cls, realizations: int = 150, **changes) -> "Study":
@@ -758,147 +366,3 @@ class Study:
         return study.replace(**changes) if changes else study
 
 
-# ----------------------------------------------------------------------------
-# TOML reading: schema, unknown keys, line numbers
-
-_SECTIONS = {
-    "material": MaterialSpec,
-    "profile": ProfileSpec,
-    "law": LawSpec,
-    "grid": GridSpec,
-    "search": SearchSpec,
-    "solver": SolverSpec,
-}
-# Sections a study file must have, and what they hold; the others ([grid],
-# [search], [solver]) have defaults that are numerical settings, not physics.
-_REQUIRED_SECTIONS = {
-    "material": "E0 with E_inf and tau, or E0 with creep_coefficients and times",
-    "profile": "h_rms, m2 and hurst, or a profile file",
-    "law": "s0 and ds",
-}
-_TOP_KEYS = ("name", "description", "realizations", "seed", "frequencies")
-_FREQUENCY_KEYS = ("omega", "start", "stop", "num", "spacing")
-
-
-def _unknown(key: str, allowed) -> StudyError:
-    name = key.rsplit(".", 1)[-1]
-    close = difflib.get_close_matches(name, list(allowed), n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    return StudyError(f"unknown key{hint}; allowed: {', '.join(allowed)}", key)
-
-
-def _study_from_data(data: dict, base_dir) -> Study:
-    allowed = list(_TOP_KEYS) + list(_SECTIONS)
-    for key in data:
-        if key not in allowed:
-            raise _unknown(key, allowed)
-    sections = {}
-    for name, kind in _SECTIONS.items():
-        if name in _REQUIRED_SECTIONS and name not in data:
-            raise StudyError(f"missing: the [{name}] section "
-                             f"({_REQUIRED_SECTIONS[name]}); the physics has no "
-                             "defaults", name)
-        values = data.get(name, {})
-        if not isinstance(values, dict):
-            raise StudyError("must be a table ([" + name + "])", name)
-        names = [item.name for item in dataclasses.fields(kind)]
-        for key in values:
-            if key not in names:
-                raise _unknown(f"{name}.{key}", names)
-        if name == "profile" and isinstance(values.get("file"), str) and base_dir:
-            file = Path(values["file"]).expanduser()
-            if not file.is_absolute():
-                file = Path(base_dir) / file
-            values = dict(values, file=os.path.abspath(file))
-        sections[name] = kind(**values)
-    top = {key: data[key] for key in ("name", "description", "realizations", "seed")
-           if key in data}
-    frequencies = data.get("frequencies")
-    if frequencies is None:
-        raise StudyError("missing: the Omega values, as omega = [...] or start, "
-                         "stop, num", "frequencies")
-    return Study(omega=_frequencies(frequencies), **sections, **top)
-
-
-def _frequencies(values) -> tuple:
-    if not isinstance(values, dict):
-        raise StudyError("must be a table ([frequencies])", "frequencies")
-    for key in values:
-        if key not in _FREQUENCY_KEYS:
-            raise _unknown(f"frequencies.{key}", _FREQUENCY_KEYS)
-    if "omega" in values:
-        extra = [key for key in values if key != "omega"]
-        if extra:
-            raise StudyError("give either omega = [...] or start, stop, num",
-                             f"frequencies.{extra[0]}")
-        return _numbers("frequencies.omega", values["omega"], positive=True)
-    for key in ("start", "stop", "num"):
-        if key not in values:
-            raise StudyError("missing (or give omega = [...])", f"frequencies.{key}")
-    start = _number("frequencies.start", values["start"], positive=True)
-    stop = _number("frequencies.stop", values["stop"], positive=True)
-    if not stop > start:
-        raise StudyError(f"must be > start = {start}, got {stop}", "frequencies.stop")
-    num = _integer("frequencies.num", values["num"], 1)
-    spacing = _choice("frequencies.spacing", values.get("spacing", "log"),
-                      ("log", "linear"))
-    grid = np.geomspace(start, stop, num) if spacing == "log" else np.linspace(
-        start, stop, num)
-    return tuple(float(value) for value in grid)
-
-
-_HEADER = re.compile(r"^\s*\[\s*([A-Za-z0-9_\-]+(?:\s*\.\s*[A-Za-z0-9_\-]+)*)\s*\]")
-_KEY = re.compile(r"^\s*([A-Za-z0-9_\-]+(?:\s*\.\s*[A-Za-z0-9_\-]+)*)\s*=")
-
-
-def _key_lines(text: str) -> Dict[str, int]:
-    """Line number (1-based) of each table header and key, by dotted name.
-
-    A line scanner, enough for error messages: tomllib does not report where
-    a key was. Keys inside inline tables map to the line of their table.
-    """
-    lines: Dict[str, int] = {}
-    table = ""
-    for number, line in enumerate(text.splitlines(), start=1):
-        header = _HEADER.match(line)
-        if header:
-            table = re.sub(r"\s+", "", header.group(1))
-            lines.setdefault(table, number)
-            continue
-        key = _KEY.match(line)
-        if key:
-            name = re.sub(r"\s+", "", key.group(1))
-            lines.setdefault(f"{table}.{name}" if table else name, number)
-    return lines
-
-
-def _line_of(lines: Dict[str, int], key: Optional[str]) -> Optional[int]:
-    """The line of the key, else of its closest enclosing table or key."""
-    if not key:
-        return None
-    key = re.sub(r"\[\d+\]$", "", key)
-    while key:
-        if key in lines:
-            return lines[key]
-        if "." not in key:
-            break
-        key = key.rsplit(".", 1)[0]
-    return None
-
-
-def _toml_value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        if math.isnan(value):
-            return "nan"
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(item) for item in value) + "]"
-    raise TypeError(f"cannot write {value!r} as TOML")

@@ -20,6 +20,7 @@ from conftest import counting
 import zarr
 import viscorough as vr
 from viscorough.execution import StudyFailures, run_study
+from viscorough.simulate import State
 from viscorough.store import StoreMismatchError, open_results
 from viscorough.study import Study
 
@@ -202,6 +203,26 @@ def test_kill_minus_9_loses_only_cases_in_flight(study, reference, tmp_path,
     assert_same_results(ds, reference)
 
 
+def test_run_case_runs_with_the_studys_solver_section(study, monkeypatch):
+    # The whole [solver] section reaches every simulate call of a case, the
+    # settings that only count iterations too.
+    changed = study.replace(**{"solver.preconditioner": "fft",
+                               "solver.warm_start": "extrapolate"})
+    calls = []
+
+    def recording(*arguments, **keywords):
+        calls.append(keywords)
+        return vr.simulate(*arguments, **keywords)
+
+    monkeypatch.setattr(execution, "simulate", recording)
+    case = execution.run_case(changed, 0, 0)
+    assert len(calls) == case.solver_calls
+    assert all(call["options"] == changed.solver for call in calls)
+    # The first Omega starts as the section says, the others from a steady state.
+    assert calls[0]["start"] is None and changed.solver.start == "relaxed"
+    assert all(isinstance(call["start"], State) for call in calls[1:])
+
+
 def test_continuation_in_omega_reaches_the_same_steady_states(study, reference):
     # Truth: each Omega simulated on its own from the study's start. run_case
     # starts each Omega after the first from the nearest one's steady state:
@@ -209,12 +230,12 @@ def test_continuation_in_omega_reaches_the_same_steady_states(study, reference):
     point, realization = 0, 0
     profile = study.make_profile(point, realization)
     material = study.material.build()
-    options = study.solver.simulate_options()
     alone, cycles_alone = [], []
     for omega in study.omega:
         law = vr.SinusoidalSeparation.from_dimensionless(
             study.law.s0, study.law.ds, omega, profile.h_rms, study.material.tau)
-        result = vr.simulate(profile, material, law, cycles=None, **options)
+        result = vr.simulate(profile, material, law, cycles=None,
+                             options=study.solver)
         alone.append(result.dissipated_work()[-1] / (material.E0 * profile.h_rms**2))
         cycles_alone.append(result.cycles)
     case = reference.sel(point=point, realization=realization)

@@ -109,12 +109,12 @@ def test_solver_peak_agrees_with_a_dense_grid():
     study = Study.from_toml(TINY)
     profile = study.make_profile(0, 0)
     material = study.material.build()
-    options = study.solver.simulate_options()
 
     def work(omega):
         law = vr.SinusoidalSeparation.from_dimensionless(
             study.law.s0, study.law.ds, omega, profile.h_rms, study.material.tau)
-        result = vr.simulate(profile, material, law, cycles=None, **options)
+        result = vr.simulate(profile, material, law, cycles=None,
+                             options=study.solver)
         return result.dissipated_work()[-1] / (material.E0 * profile.h_rms**2)
 
     tolerance = 0.02

@@ -58,6 +58,41 @@ def test_toml_round_trip_and_fingerprint():
     assert study.replace(realizations=3).fingerprint() != study.fingerprint()
 
 
+# The fingerprints of these files before one Options object served the
+# [solver] section (issue 11): stores made then carry them, and a store resumes
+# only a study with its own fingerprint.
+PRE_REFACTOR_FINGERPRINTS = {
+    EXAMPLE: "f702b9d5346deca55ef218e9b87a211b1d11f34a5e8b048ba67ec6715b6a2b21",
+    TINY: "658607835d2042b6e0b04f6cc4486a5b8a6a0f1784066ca41df8ea699e79506e",
+}
+
+
+@pytest.mark.parametrize("path", list(PRE_REFACTOR_FINGERPRINTS))
+def test_existing_study_files_keep_their_fingerprints(path):
+    assert Study.from_toml(path).fingerprint() == PRE_REFACTOR_FINGERPRINTS[path]
+
+
+def test_solver_settings_added_later_reach_the_study(tmp_path):
+    added = ('[solver]\npreconditioner = "fft"\nwarm_start = "extrapolate"\n'
+             'history = "full-sum"\n')
+    study = Study.from_toml(write(tmp_path, tiny_text().replace("[solver]\n", added)))
+    solver = study.solver
+    assert (solver.preconditioner, solver.warm_start, solver.history) == (
+        "fft", "extrapolate", "full-sum")
+    assert solver.steps_per_cycle == 16  # the file's other keys stay
+    assert Study.from_toml_text(study.to_toml()) == study
+    tiny = Study.from_toml(TINY)
+    assert study.fingerprint() != tiny.fingerprint()
+    # Written only where they differ from their defaults: given at the default,
+    # the same study as leaving them out, and the same canonical form as before.
+    defaults = ('[solver]\npreconditioner = "patch"\nwarm_start = "previous-cycle"\n'
+                'history = "recursive"\n')
+    same = Study.from_toml(write(tmp_path, tiny_text().replace("[solver]\n", defaults)))
+    assert same.canonical() == tiny.canonical()
+    assert "preconditioner" not in tiny.to_toml()
+    assert study.canonical()["solver"]["warm_start"] == "extrapolate"
+
+
 def test_example_file_is_the_papers_study():
     study = Study.from_toml(EXAMPLE)
     assert study == Study.paper()
@@ -104,6 +139,9 @@ def line_of(text: str, needle: str) -> int:
         # a bad choice
         ('points_per_min_wavelength = 4', 'points_per_min_wavelength = 4\n'
          'amplitudes = "uniform"', "profile.amplitudes", "amplitudes", "gaussian"),
+        # a [solver] setting of viscorough.Options
+        ("[solver]", '[solver]\npreconditioner = "ilu"', "solver.preconditioner",
+         "preconditioner", "'patch', 'fft', 'none'"),
         # a search method that does not exist
         ("[search]", '[search]\nmethod = "golden"', "search.method", "method",
          "'parabolic', 'brent'"),
