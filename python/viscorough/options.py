@@ -59,7 +59,8 @@ class Options:
       state back to within steady_tol / 10 of where it started; at most
       max_cycles (>= 2) cycles, else ConvergenceError.
     * history: "recursive" (internal variables, O(N M) a step) or "full-sum"
-      (the hereditary sum itself, O(N steps); the same numbers to round-off).
+      (the hereditary sum itself, O(N k) at step k; the same numbers to
+      round-off, and no State to continue from).
     * warm_start: the first guess of each contact solve. "previous-cycle"
       (periodic law on the default grid): from the second cycle on, the last
       pressure plus the increment the previous cycle took at the same phase,
@@ -121,10 +122,6 @@ class Options:
         if unknown:
             raise TypeError(unknown_setting(unknown[0], self.names()))
         return dataclasses.replace(self, **changes)
-
-    def solve_settings(self) -> dict:
-        """The contact-solve part, {name: value} (:data:`SOLVE_SETTINGS`)."""
-        return {name: getattr(self, name) for name in SOLVE_SETTINGS}
 
 
 def unknown_setting(name: str, allowed) -> str:
