@@ -96,10 +96,8 @@ def base_case_figures(study: Study, directory, omega: float = BASE_OMEGA,
                                                   profile.h_rms, tau)
     period = 2.0 * math.pi / omega  # in t~
     cycles = max(4, int(math.floor(FIG3_TIME / period)) + 1)
-    options = study.solver.simulate_options()
-    options.pop("steady_tol"), options.pop("max_cycles")
     result = simulate(profile, material, law, cycles=cycles, keep_fields="last-cycle",
-                      **options)
+                      options=study.solver)
     directory = Path(directory)
     written = {}
     for key, draw, name, kwargs in (

@@ -64,7 +64,8 @@ class CaseResult:
     """What a case returns (plain numbers and arrays: cheap to pickle).
 
     work, cycles: W~ and the number of cycles simulated, on the study's omega.
-    work_max, omega_max, at_edge, converged: the search (NaN/False if disabled).
+    work_max, omega_max, peak_at_edge, search_converged: the search (NaN/False
+    if disabled).
     search_omega, search_work: every (Omega, W~) of the case, in the order made.
     solver_calls: simulate() calls; wall_time, cpu_time: seconds (the CPU time
     of the worker process: the cost of the case even on a busy machine);
@@ -78,8 +79,8 @@ class CaseResult:
     cycles: np.ndarray
     work_max: float
     omega_max: float
-    at_edge: bool
-    converged: bool
+    peak_at_edge: bool
+    search_converged: bool
     search_omega: np.ndarray
     search_work: np.ndarray
     solver_calls: int
@@ -152,19 +153,20 @@ def run_case(study: Study, point: int, realization: int) -> CaseResult:
         )
         calls += peak.evaluations
         work_max, omega_max = peak.value, peak.omega
-        at_edge, converged = peak.at_edge, peak.converged
+        peak_at_edge, search_converged = peak.peak_at_edge, peak.search_converged
         search_omega, search_work = peak.omegas, peak.values
     else:
         work_max = omega_max = float("nan")
-        at_edge = converged = False
+        peak_at_edge = search_converged = False
         search_omega = np.asarray(study.omega, dtype=float)
         search_work = work
     return CaseResult(
         point=int(point), realization=int(realization),
         seed=study.seed_of(realization), work=work,
         cycles=np.array([cycles_used[omega] for omega in study.omega]),
-        work_max=float(work_max), omega_max=float(omega_max), at_edge=bool(at_edge),
-        converged=bool(converged), search_omega=np.asarray(search_omega, float),
+        work_max=float(work_max), omega_max=float(omega_max),
+        peak_at_edge=bool(peak_at_edge), search_converged=bool(search_converged),
+        search_omega=np.asarray(search_omega, float),
         search_work=np.asarray(search_work, float), solver_calls=int(calls),
         wall_time=time.perf_counter() - started,
         cpu_time=time.process_time() - cpu_started, wavelength=float(profile.length),

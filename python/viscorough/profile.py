@@ -27,10 +27,12 @@ from typing import Optional, Tuple
 import numpy as np
 import pyfftw
 
-__all__ = ["Profile", "LENGTH_UNITS"]
+__all__ = ["Profile", "LENGTH_UNITS", "DETRENDS"]
 
 #: Length units accepted by the readers, with their size in metres.
 LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "nm": 1e-9}
+#: What Profile.from_file can remove from measured heights: a fitted line or the mean.
+DETRENDS = ("tilt", "mean")
 
 _MIN_POINTS = 8
 _TEXT_SEPARATORS = re.compile(r"[,;\s]+")
@@ -436,7 +438,7 @@ def _unit_scale(unit) -> float:
 
 
 def _check_detrend(detrend) -> None:
-    if detrend not in ("tilt", "mean"):
+    if detrend not in DETRENDS:
         raise ValueError(f"detrend must be 'tilt' or 'mean', got {detrend!r}")
 
 

@@ -7,7 +7,7 @@ Two stages, both in x = log10 Omega:
    with a smaller one on each side brackets the maximum. If the largest sits
    at an end of the grid, the grid is extended outwards, one step at a time,
    up to ``extend`` steps; if it still sits at the end, the end is returned
-   and flagged (``at_edge``): W~_max is then only a lower bound.
+   and flagged (``peak_at_edge``): W~_max is then only a lower bound.
 2. Locate, inside the bracket, by one of two methods:
 
    * "parabolic" (the default): successive parabolic interpolation through the
@@ -60,15 +60,16 @@ class Peak:
 
     omega: Omega at the largest value found; value: that value (W~_max).
     omegas, values: every evaluation made or given, in the order made.
-    at_edge: the maximum was at an end of the (extended) grid, not bracketed.
-    converged: the bounded search met its tolerance.
+    peak_at_edge: the maximum was at an end of the (extended) grid, not
+    bracketed.
+    search_converged: the bounded search met its tolerance.
     evaluations: how many times the function was called.
     """
 
     omega: float
     value: float
-    at_edge: bool
-    converged: bool
+    peak_at_edge: bool
+    search_converged: bool
     tolerance: float
     omegas: np.ndarray
     values: np.ndarray
@@ -203,7 +204,7 @@ def find_peak(
     within a quarter of a grid step of a known one is skipped. tolerance: on
     log10 Omega (see the module docstring). max_evaluations: new calls of
     `function` allowed in all; when the locating stage runs out of them it stops
-    with converged=False (the bracketing itself raises SearchBudgetError).
+    with search_converged=False (the bracketing itself raises SearchBudgetError).
     method: "parabolic" or "brent", the locating stage (module docstring).
     """
     if not (tolerance > 0):
@@ -220,7 +221,7 @@ def find_peak(
     # Bracket. Only points inside [omega_min, omega_max] (and the extensions)
     # take part: known values far outside the search range do not widen it.
     low, high = math.log10(grid[0]), math.log10(grid[-1])
-    at_edge = False
+    peak_at_edge = False
     for _ in range(extend + 1):
         omegas, values = evaluations.sorted()
         inside = (np.log10(omegas) >= low - 1e-12) & (np.log10(omegas) <= high + 1e-12)
@@ -229,7 +230,7 @@ def find_peak(
         if 0 < best < omegas.size - 1:
             break
         if _ == extend:
-            at_edge = True
+            peak_at_edge = True
             break
         if best == 0:
             low -= step
@@ -238,25 +239,26 @@ def find_peak(
             high += step
             evaluations(10.0**high)
 
-    converged = True
-    if not at_edge:
+    search_converged = True
+    if not peak_at_edge:
         left, right = math.log10(omegas[best - 1]), math.log10(omegas[best + 1])
         remaining = evaluations.budget - evaluations.calls
         try:
             if remaining < 2:
                 raise SearchBudgetError("budget used up by the bracketing")
             if method == "parabolic":
-                converged = _parabolic(evaluations, left, math.log10(omegas[best]),
-                                       right, tolerance)
+                search_converged = _parabolic(evaluations, left,
+                                              math.log10(omegas[best]), right,
+                                              tolerance)
             else:
                 result = minimize_scalar(
                     lambda x: -evaluations(10.0**x), bounds=(left, right),
                     method="bounded",
                     options={"xatol": tolerance, "maxiter": remaining - 1},
                 )
-                converged = bool(result.success)
+                search_converged = bool(result.success)
         except SearchBudgetError:
-            converged = False
+            search_converged = False
 
     # The largest value evaluated in the search range (extensions included).
     omegas, values = evaluations.sorted()
@@ -267,8 +269,8 @@ def find_peak(
     return Peak(
         omega=float(omegas[best]),
         value=float(values[best]),
-        at_edge=at_edge,
-        converged=converged,
+        peak_at_edge=peak_at_edge,
+        search_converged=search_converged,
         tolerance=float(tolerance),
         omegas=np.array(evaluations.order),
         values=np.array([table[omega] for omega in evaluations.order]),

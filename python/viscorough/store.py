@@ -831,9 +831,8 @@ class ResultStore:
         trace[1, :count] = case.search_work[:count]
         values = {"work": case.work, "cycles": case.cycles, "search_omega": trace[0],
                   "search_work": trace[1]}
-        flags = {"peak_at_edge": "at_edge", "search_converged": "converged"}
         for name in _CASE_FIELDS:
-            values[name] = getattr(case, flags.get(name, name))
+            values[name] = getattr(case, name)
         return {name: np.asarray(value).astype(_CASE_DTYPES[name])
                 for name, value in values.items()}
 
@@ -869,10 +868,10 @@ class ResultStore:
             cycles=np.asarray(group["cycles"][p, r, :]),
             search_omega=search_omega[:used], search_work=search_work[:used],
         )
-        flags = {"peak_at_edge": "at_edge", "search_converged": "converged"}
+        flags = ("peak_at_edge", "search_converged")
         for name in _CASE_FIELDS:
             value = group[name][p, r].item()  # a Python int or float
-            case[flags.get(name, name)] = bool(value) if name in flags else value
+            case[name] = bool(value) if name in flags else value
         return case
 
     def write_failure(self, point: int, realization: int) -> None:

@@ -21,7 +21,7 @@ from . import checks
 from .checks import ParameterError
 from .material import Material
 from .options import Options
-from .profile import LENGTH_UNITS
+from .profile import DETRENDS, LENGTH_UNITS
 from .search import METHODS as SEARCH_METHODS
 from .self_affine import checked_arguments, self_affine_profile
 
@@ -37,8 +37,6 @@ __all__ = [
 ]
 
 _GRID_MODES = ("one-at-a-time", "product")
-# Profile.from_file's detrend choices (profile.py states them in its check only).
-_DETRENDS = ("tilt", "mean")
 # Defaults that a section shares with the function it feeds: read from there.
 _GENERATOR = {name: parameter.default for name, parameter
               in inspect.signature(self_affine_profile).parameters.items()}
@@ -214,7 +212,7 @@ class ProfileSpec:
                 raise StudyError("leave it out with a profile file: the file "
                                  "sets it (scale it with a [grid])", f"profile.{name}")
         checks.choice("unit", self.unit, tuple(LENGTH_UNITS))
-        checks.choice("detrend", self.detrend, _DETRENDS)
+        checks.choice("detrend", self.detrend, DETRENDS)
         if self.length is not None:
             _set(self, "length", checks.positive("length", self.length, " (m)"))
 
@@ -341,11 +339,6 @@ class SolverSpec(Options):
     def __post_init__(self):
         with keys_of("solver"):
             super().__post_init__()
-
-    def simulate_options(self) -> dict:
-        """The settings as simulate's keywords. Kept for demo.py only, until it
-        passes ``options=study.solver``; everything else does."""
-        return {name: getattr(self, name) for name in Options.names()}
 
 
 @dataclass(frozen=True)

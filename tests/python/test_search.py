@@ -35,7 +35,7 @@ def test_analytic_bell(omega0, tolerance, method):
     a = 1.3
     peak = find_peak(bell(omega0, a), 0.1, 100.0, points_per_decade=3,
                      tolerance=tolerance, method=method)
-    assert peak.converged and not peak.at_edge
+    assert peak.search_converged and not peak.peak_at_edge
     # The stated tolerance on log10 Omega ...
     assert abs(math.log10(peak.omega / omega0)) <= tolerance
     # ... and the value within |f''| tol^2 / 2 of the true maximum (from below).
@@ -64,22 +64,22 @@ def test_known_values_are_reused():
 def test_maximum_outside_the_range():
     # Just beyond the top: found by extending the grid.
     peak = find_peak(bell(150.0), 1.0, 100.0, points_per_decade=3, tolerance=0.01)
-    assert not peak.at_edge and abs(math.log10(peak.omega / 150.0)) <= 0.01
+    assert not peak.peak_at_edge and abs(math.log10(peak.omega / 150.0)) <= 0.01
     # Far beyond: the edge is returned and flagged.
     peak = find_peak(bell(1e5), 1.0, 100.0, points_per_decade=3, tolerance=0.01,
                      extend=2)
-    assert peak.at_edge
+    assert peak.peak_at_edge
     assert peak.omega == pytest.approx(10 ** (2 + 2 / 3))
 
 
 def test_budget():
     peak = find_peak(bell(6.8), 0.1, 100.0, 3, 1e-6, max_evaluations=12,
                      method="brent")
-    assert not peak.converged and peak.evaluations <= 12
+    assert not peak.search_converged and peak.evaluations <= 12
     # Parabolic interpolation converges faster: it needs a tighter tolerance
     # (or a smaller budget) to run out.
     peak = find_peak(bell(6.8), 0.1, 100.0, 3, 1e-12, max_evaluations=11)
-    assert not peak.converged and peak.evaluations <= 11
+    assert not peak.search_converged and peak.evaluations <= 11
     with pytest.raises(SearchBudgetError):
         find_peak(bell(6.8), 0.1, 100.0, 3, 0.01, max_evaluations=5)
     with pytest.raises(ValueError, match="method must be one of parabolic, brent"):
@@ -119,7 +119,7 @@ def test_solver_peak_agrees_with_a_dense_grid():
 
     tolerance = 0.02
     peak = find_peak(work, 2.0, 20.0, points_per_decade=2, tolerance=tolerance)
-    assert peak.converged and not peak.at_edge
+    assert peak.search_converged and not peak.peak_at_edge
 
     # A dense grid of its own (not centred on the search's answer): 4 to 16.
     x = np.linspace(math.log10(4.0), math.log10(16.0), 31)

@@ -90,8 +90,8 @@ def assert_case_matches(ds, case, truth):
         assert float(ds[name].values[p, r]) == pytest.approx(
             getattr(truth, name), rel=rtol, nan_ok=True), name
     np.testing.assert_array_equal(ds["cycles"].values[p, r], truth.cycles)
-    assert bool(ds["peak_at_edge"].values[p, r]) == truth.at_edge
-    assert bool(ds["search_converged"].values[p, r]) == truth.converged
+    assert bool(ds["peak_at_edge"].values[p, r]) == truth.peak_at_edge
+    assert bool(ds["search_converged"].values[p, r]) == truth.search_converged
     assert int(ds["seed"].values[r]) == truth.seed
     assert int(ds["status"].values[p, r]) == 1
 

@@ -44,8 +44,8 @@ def fake_case(study: Study, point: int, realization: int) -> CaseResult:
     return CaseResult(
         point=point, realization=realization, seed=study.seed_of(realization),
         work=tag + np.arange(n) / 10, cycles=np.full(n, 3 + point),
-        work_max=tag + 0.5, omega_max=6.0 + point, at_edge=realization == 1,
-        converged=True, search_omega=np.array([1.0, 2.0, 3.0]),
+        work_max=tag + 0.5, omega_max=6.0 + point, peak_at_edge=realization == 1,
+        search_converged=True, search_omega=np.array([1.0, 2.0, 3.0]),
         search_work=np.array([0.1, 0.2, 0.15]) * tag, solver_calls=9 + point,
         wall_time=0.25 * tag, cpu_time=0.2 * tag, wavelength=1e-2 * tag,
     )
