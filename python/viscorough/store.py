@@ -1,28 +1,9 @@
 """Results of a study: an xarray Dataset kept in a Zarr store, case by case.
 
-Layout (dims ``point``, ``realization``, ``omega``, ``evaluation``):
-
-=================  =================================  ==========================
-variable           dims                               meaning
-=================  =================================  ==========================
-h_rms, m2, hurst   point                              the parameter point (coords)
-seed               realization                        the profile seed (coord)
-omega              omega                              Omega = omega tau (coord)
-work               point, realization, omega          W~ = W/(E0 h_rms^2)
-cycles             point, realization, omega          cycles to the steady state
-work_max           point, realization                 W~_max from the search
-omega_max          point, realization                 Omega of W~_max
-peak_at_edge       point, realization                 1: not bracketed
-search_converged   point, realization                 1: tolerance met
-search_omega       point, realization, evaluation     every Omega evaluated
-search_work        point, realization, evaluation     W~ there
-solver_calls       point, realization                 simulate() calls
-wall_time          point, realization                 seconds
-cpu_time           point, realization                 CPU seconds of the worker
-wavelength         point, realization                 period lambda (m)
-checksum           point, realization, case_variable  see "Integrity"
-status             point, realization                 0 pending, 1 done, -1 failed
-=================  =================================  ==========================
+A :class:`ResultStore` creates a study's store (or reopens it to resume) and
+writes each case as it finishes; :func:`open_results` reads the results back,
+:func:`export_netcdf` and :func:`export_csv` write them out, and
+:func:`parameter_groups` groups them by parameter (Fig. 6).
 
 Every array is chunked one case per chunk, so that a case is written by
 replacing whole chunk files; Zarr's local store writes each file to a
@@ -32,69 +13,53 @@ written. A case's data are written first, then its checksums, and its
 was not yet written (those in flight), and a resumed run recomputes exactly the
 cases with status != 1.
 
-Integrity (store format 2). ``checksum[p, r, i]`` holds the first 8 bytes
-(little-endian, signed) of the SHA-256 of the study fingerprint, the variable's
-name, p and r, and the little-endian bytes of the case's values of the i-th
-variable of ``checksum.attrs["variables"]`` (every NaN hashed as the same NaN:
-Zarr does not store a chunk that holds only its fill value). The coordinates'
-SHA-256 are attributes of ``checksum``. Every read (a resumed run, figures,
-export) checks every finished case: each file decodes, each checksum matches,
-and W~, cycles, lambda (and W~_max, Omega_max when searched) are finite. A
-resumed run recomputes the damaged cases (and rewrites damaged coordinates from
-the study), and says which; figures and export refuse the store (:class:`StoreDamagedError`), naming the case and the file.
-Stores of format 1 (no checksums) are still read, with a note
-(:class:`StoreWarning`): their results cost compute time, and the checks that
-do not need a checksum (files that decode, finite values) still apply.
+Integrity. Every read (a resumed run, figures, export) checks every finished
+case (:mod:`viscorough.store_integrity`). A resumed run recomputes the damaged
+cases (and rewrites damaged coordinates from the study), and says which;
+figures and export refuse the store (:class:`StoreDamagedError`), naming the
+case and the file. Stores of format 1 (no checksums) are still read, with a
+note (:class:`StoreWarning`): their results cost compute time.
 
-One writer at a time. A run holds ``viscorough.lock`` in the store with an
-exclusive ``flock`` while it writes (the kernel releases it when the process
-dies, so a killed run's store is taken over at once and two runs never both
-take it over); ``overwrite`` takes the same lock before it moves the old store
-away, so a live run's store is never deleted; and taking the lock checks that
-the store is still the one opened (``store_id``), so a run never writes into a
-store another run has just put in its place.
-
+One writer at a time: a run holds the store's lock while it writes, and
+``overwrite`` takes it before it deletes a store (:mod:`viscorough.store_lock`).
 The metadata are written once, when the store is created (in a temporary
-folder ``.NAME.<id>.creating``, held by the lock file beside it, then renamed
-into place), as Zarr format 2 with consolidated metadata (``.zmetadata``),
-which xarray reads in one request. Format 2 because consolidated metadata is
-not yet part of the Zarr format 3 specification. A temporary folder whose
-creator was killed is removed by the next run on the store.
+folder, then renamed into place).
 
-The root attributes record the study (``study_toml``, its canonical JSON and
-``study_fingerprint``), the seed rule, viscorough's version, the creation
-time and ``store_id``, plus every input flattened to ``<section>_<key>``
-numbers and strings (netCDF-compatible).
+Where the parts live: the variables, their checksums and the empty store in
+:mod:`viscorough.store_layout`; the checks of a store read back in
+:mod:`viscorough.store_integrity`; the lock, the leftovers of killed runs and
+deletion in :mod:`viscorough.store_lock`; the errors in
+:mod:`viscorough.store_errors` (re-exported here). This module holds the store
+of a run and the reading and exporting of results.
 """
 
 from __future__ import annotations
 
 import contextlib
-import datetime
 import errno
-import glob
-import hashlib
 import json
 import os
 import shutil
-import socket
 import uuid
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 import xarray as xr
 import zarr
 
-from .study import SEED_RULE, Study
-
-try:
-    import fcntl
-except ImportError:  # pragma: no cover - Windows
-    fcntl = None
-    import msvcrt
+from .store_errors import (StoreBusyError, StoreDamagedError, StoreMismatchError,
+                           StoreWarning)
+from .store_integrity import (_check_values, _checksummed, _consolidated, _damaged,
+                              _identity, _Layout, _legacy_note, _listed, _read_arrays)
+from .store_layout import STORE_FORMAT  # noqa: F401 - viscorough.store.STORE_FORMAT
+from .store_layout import (_CASE_DTYPES, _CASE_FIELDS, _FORMAT_2, STATUS_DONE,
+                           STATUS_FAILED, STATUS_PENDING, _case_checksum, _chunks,
+                           _coordinates, _empty_dataset)
+from .store_lock import (_LOCK, _delete_store, _FileLock, _LostCreationRace,
+                         _remove_leftovers)
+from .study import Study
 
 __all__ = [
     "ResultStore",
@@ -112,160 +77,6 @@ __all__ = [
     "STATUS_FAILED",
 ]
 
-STORE_FORMAT = 2  # 1: no checksums, no store_id
-# zarr-python 3 writes both formats and needs to be told; 2 writes only format 2.
-_FORMAT_2 = {"zarr_format": 2} if int(zarr.__version__.split(".")[0]) >= 3 else {}
-STATUS_PENDING, STATUS_DONE, STATUS_FAILED = 0, 1, -1
-_LOCK = "viscorough.lock"
-
-_CASE_FIELDS = {
-    # name: (dtype, attrs)
-    "work_max": ("f8", {"long_name": "maximum over Omega of W~ (bracketing search)",
-                        "units": "1"}),
-    "omega_max": ("f8", {"long_name": "Omega = omega tau where W~ is largest",
-                         "units": "1"}),
-    "peak_at_edge": ("i1", {"long_name": "1 where the maximum sat at an end of the "
-                                         "search range (W~_max is a lower bound)",
-                            "units": "1"}),
-    "search_converged": ("i1", {"long_name": "1 where the bounded search met its "
-                                             "tolerance", "units": "1"}),
-    "solver_calls": ("i4", {"long_name": "simulate() calls of the case",
-                            "units": "1"}),
-    "wall_time": ("f8", {"long_name": "wall time of the case", "units": "s"}),
-    "cpu_time": ("f8", {"long_name": "CPU time of the case (its worker process)",
-                        "units": "s"}),
-    "wavelength": ("f8", {"long_name": "period lambda of the profile",
-                          "units": "m"}),
-}
-# Every variable a case writes (checksummed, in this order), with its stored dtype.
-_CASE_DTYPES = {"work": "f8", "cycles": "i4", "search_omega": "f8",
-                "search_work": "f8",
-                **{name: dtype for name, (dtype, _) in _CASE_FIELDS.items()}}
-# What a finished case must hold, whatever its checksum says (a NaN W~ is no result).
-_FINITE = ("work", "wavelength")
-_FINITE_SEARCHED = ("work_max", "omega_max")
-_CHECKSUM_DIM = "case_variable"
-
-
-class StoreMismatchError(ValueError):
-    """The store holds the results of a different study (or is no store)."""
-
-
-class StoreDamagedError(StoreMismatchError):
-    """Files of the store were lost or changed after they were written: its data
-    cannot be trusted. The message names each case and file."""
-
-
-class StoreBusyError(RuntimeError):
-    """Another live process is running a study on this store (or replaced it)."""
-
-
-class StoreWarning(UserWarning):
-    """A note on a store read or resumed: damaged cases recomputed, a store
-    written before the checksums."""
-
-
-def _flat_attrs(study: Study) -> Dict[str, object]:
-    """Every input as a netCDF-compatible attribute (numbers, strings, lists of
-    numbers; booleans as 0/1)."""
-    out = {}
-    for key, value in study.to_dict().items():
-        items = value.items() if isinstance(value, dict) else [(None, value)]
-        for name, item in items:
-            label = key if name is None else f"{key}_{name}"
-            if isinstance(item, bool):
-                item = int(item)
-            if isinstance(item, list):
-                item = [float(v) for v in item] if item else "[]"
-            out[f"input_{label}"] = item
-    return out
-
-
-def _coordinates(study: Study) -> Dict[str, tuple]:
-    """{name: (dim, values, attrs)} of the coordinates: what the study sets."""
-    points = study.points()
-    n_eval = study.search.max_evaluations + len(study.omega)
-    return {
-        "point": ("point", np.arange(len(points)), {"long_name": "parameter point"}),
-        "h_rms": ("point", np.array([p.h_rms for p in points], float),
-                  {"long_name": "rms height", "units": "m"}),
-        "m2": ("point", np.array([p.m2 for p in points], float),
-               {"long_name": "mean square slope", "units": "1"}),
-        "hurst": ("point", np.array([p.hurst for p in points], float),
-                  {"long_name": "Hurst exponent H", "units": "1"}),
-        "realization": ("realization", np.arange(study.realizations),
-                        {"long_name": "profile realization"}),
-        "seed": ("realization",
-                 np.array([study.seed_of(r) for r in range(study.realizations)]),
-                 {"long_name": "profile seed", "rule": SEED_RULE}),
-        "omega": ("omega", np.asarray(study.omega, float),
-                  {"long_name": "Omega = omega tau", "units": "1"}),
-        "evaluation": ("evaluation", np.arange(n_eval), {}),
-    }
-
-
-def _empty_dataset(study: Study, store_id: str) -> xr.Dataset:
-    coords = _coordinates(study)
-    n_points, n_real = len(coords["point"][1]), study.realizations
-    n_omega, n_eval = len(study.omega), len(coords["evaluation"][1])
-    case_dims = ("point", "realization")
-    data = {
-        "work": (case_dims + ("omega",), np.full((n_points, n_real, n_omega), np.nan),
-                 {"long_name": "dissipated work per cycle in the periodic steady "
-                               "state, W~ = W/(E0 h_rms^2)", "units": "1"}),
-        "cycles": (case_dims + ("omega",), np.zeros((n_points, n_real, n_omega), "i4"),
-                   {"long_name": "cycles simulated to reach the steady state",
-                    "units": "1"}),
-        "search_omega": (case_dims + ("evaluation",),
-                         np.full((n_points, n_real, n_eval), np.nan),
-                         {"long_name": "Omega of each evaluation of the case, in the "
-                                       "order made (NaN: unused)", "units": "1"}),
-        "search_work": (case_dims + ("evaluation",),
-                        np.full((n_points, n_real, n_eval), np.nan),
-                        {"long_name": "W~ of each evaluation", "units": "1"}),
-        "status": (case_dims, np.zeros((n_points, n_real), "i1"),
-                   {"long_name": "case status", "flag_values": [0, 1, -1],
-                    "flag_meanings": "pending done failed", "units": "1"}),
-    }
-    for name, (dtype, attrs) in _CASE_FIELDS.items():
-        fill = np.nan if dtype == "f8" else 0
-        data[name] = (case_dims, np.full((n_points, n_real), fill, dtype), attrs)
-    checksum_attrs = {
-        "long_name": "first 8 bytes of the SHA-256 of each case variable (see "
-                     "viscorough.store)", "variables": " ".join(_CASE_DTYPES)}
-    checksum_attrs.update({f"sha256_{name}": _coordinate_sha256(values)
-                           for name, (_, values, _) in coords.items()})
-    data["checksum"] = (case_dims + (_CHECKSUM_DIM,),
-                        np.zeros((n_points, n_real, len(_CASE_DTYPES)), "i8"),
-                        checksum_attrs)
-    from . import __version__
-
-    attrs = {
-        "title": f"viscorough study {study.name}",
-        "description": study.description,
-        "store_format": STORE_FORMAT,
-        "store_id": store_id,
-        "study_toml": study.to_toml(),
-        "study_canonical": json.dumps(study.canonical(), sort_keys=True),
-        "study_fingerprint": study.fingerprint(),
-        "seed_rule": SEED_RULE,
-        "viscorough_version": __version__,
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(
-            timespec="seconds"),
-        "conventions": "DESIGN.md section 5: s~ = s/h_rms, Omega = omega tau, "
-                       "W~ = W/(E0 h_rms^2), W per cycle = closed integral of P d(-s)",
-    }
-    attrs.update(_flat_attrs(study))
-    return xr.Dataset(data, coords=coords, attrs=attrs)
-
-
-def _chunks(ds: xr.Dataset) -> dict:
-    encoding = {}
-    for name, variable in ds.data_vars.items():
-        encoding[name] = {"chunks": tuple(1 if dim in ("point", "realization")
-                                          else size for dim, size in
-                                          zip(variable.dims, variable.shape))}
-    return encoding
 
 
 def _changes(old: dict, new: dict, prefix: str = "") -> list:
@@ -280,357 +91,6 @@ def _changes(old: dict, new: dict, prefix: str = "") -> list:
             out.append(f"{label}: {a!r} -> {b!r}")
     return out
 
-
-# ----------------------------------------------------------------------------
-# Checksums and checks
-
-
-def _canonical_bytes(values) -> bytes:
-    data = np.asarray(values)
-    if data.dtype.kind == "f":
-        data = np.where(np.isnan(data), np.nan, data)
-    return np.ascontiguousarray(data, dtype=data.dtype.newbyteorder("<")).tobytes()
-
-
-def _case_checksum(fingerprint: str, name: str, point: int, realization: int,
-                   values) -> int:
-    """The checksum of one variable of one case (module docstring, "Integrity");
-    the fingerprint, name and case are hashed too, so that data of another
-    study, variable or case do not pass for this one."""
-    digest = hashlib.sha256(f"{fingerprint}/{name}/{point}/{realization}/".encode())
-    digest.update(_canonical_bytes(values))
-    return int.from_bytes(digest.digest()[:8], "little", signed=True)
-
-
-def _coordinate_sha256(values) -> str:
-    return hashlib.sha256(_canonical_bytes(values)).hexdigest()
-
-
-@dataclass(frozen=True)
-class _Damage:
-    """A file of the store that does not hold what was written to it."""
-
-    file: str  # relative to the store, e.g. "work/0.1.0"
-    reason: str  # "is missing", "cannot be decoded (...)", ...
-    case: Optional[Tuple[int, int]] = None  # (point, realization) of a case file
-
-    def __str__(self) -> str:
-        where = "" if self.case is None else \
-            f"point {self.case[0]}, realization {self.case[1]}: "
-        return f"{where}{self.file} {self.reason}"
-
-
-def _listed(damage: Sequence[_Damage], limit: int = 10) -> str:
-    lines = [f"  {item}" for item in damage[:limit]]
-    if len(damage) > limit:
-        lines.append(f"  ... and {len(damage) - limit} more")
-    return "\n".join(lines)
-
-
-class _Layout:
-    """Where each array's chunks are, from the consolidated metadata."""
-
-    def __init__(self, path: Path, metadata: dict):
-        self.path = path
-        self.arrays = {key[:-len("/.zarray")]: value for key, value in metadata.items()
-                       if key.endswith("/.zarray")}
-        self.attrs = {key[:-len("/.zattrs")]: value for key, value in metadata.items()
-                      if key.endswith("/.zattrs")}
-
-    def names(self) -> List[str]:
-        """Every array, status first: a case seen done has all its data written
-        (data before status), even while a run writes other cases."""
-        return sorted(self.arrays, key=lambda name: name != "status")
-
-    def chunk_file(self, name: str, block: Sequence[int]) -> str:
-        separator = self.arrays[name].get("dimension_separator") or "."
-        return f"{name}/{separator.join(map(str, block))}"
-
-    def case_file(self, name: str, point: int, realization: int) -> str:
-        ndim = len(self.arrays[name]["shape"])
-        return self.chunk_file(name, (point, realization) + (0,) * (ndim - 2))
-
-    def is_case_array(self, name: str) -> bool:
-        dims = self.attrs.get(name, {}).get("_ARRAY_DIMENSIONS", [])
-        return list(dims[:2]) == ["point", "realization"]
-
-    def exists(self, file: str) -> bool:
-        return (self.path / file).is_file()
-
-
-def _read_arrays(group, layout: _Layout) -> Tuple[Dict[str, np.ndarray], List[_Damage]]:
-    """Every array of the store in memory, chunk by chunk where a chunk does not
-    decode (it is then its fill value, and named in the damage)."""
-    values, damage = {}, []
-    for name in layout.names():
-        try:
-            array = group[name]
-        except KeyError:
-            damage.append(_Damage(f"{name}/.zarray", "is missing"))
-            continue
-        try:
-            values[name] = np.asarray(array[...])
-            continue
-        except Exception:  # noqa: BLE001 - any undecodable chunk: found below
-            pass
-        fill = np.nan if array.dtype.kind == "f" else 0
-        data = np.full(array.shape, fill, array.dtype)
-        for block in np.ndindex(*array.cdata_shape):
-            selection = tuple(slice(index * size, (index + 1) * size)
-                              for index, size in zip(block, array.chunks))
-            try:
-                data[selection] = array[selection]
-            except Exception as error:  # noqa: BLE001 - named in the damage
-                case = tuple(block[:2]) if layout.is_case_array(name) else None
-                damage.append(_Damage(layout.chunk_file(name, block),
-                                      f"cannot be decoded ({type(error).__name__}: "
-                                      f"{error})", case))
-        values[name] = data
-    return values, damage
-
-
-def _check_values(values: Dict[str, np.ndarray], layout: _Layout,
-                  attrs: dict) -> List[_Damage]:
-    """The damage in data read back: coordinates that differ from those written,
-    finished cases that fail :func:`_case_damage`."""
-    damage = _coordinate_damage(values, layout)
-    if "status" in values:
-        for point, realization in zip(*np.nonzero(values["status"] == STATUS_DONE)):
-            damage += _case_damage(values, layout, attrs, int(point), int(realization))
-    return damage
-
-
-def _coordinate_damage(values: Dict[str, np.ndarray], layout: _Layout) -> List[_Damage]:
-    checksum_attrs = layout.attrs.get("checksum")
-    damage = []
-    for name in layout.names():
-        if name not in values:
-            continue
-        if checksum_attrs is not None:
-            recorded = checksum_attrs.get(f"sha256_{name}")
-            bad = recorded is not None and _coordinate_sha256(values[name]) != recorded
-        else:  # format 1: no checksums; these at least must be numbers
-            bad = name in ("omega", "h_rms", "m2") and \
-                not np.all(np.isfinite(values[name]))
-        if bad:
-            shape, chunks = layout.arrays[name]["shape"], layout.arrays[name]["chunks"]
-            files = [layout.chunk_file(name, (index,))
-                     for index in range(-(-shape[0] // chunks[0]))]
-            missing = [file for file in files if not layout.exists(file)]
-            damage += [_Damage(file, "is missing") for file in missing] or [
-                _Damage(file, "does not hold the values written") for file in files]
-    return damage
-
-
-def _case_damage(values: Dict[str, np.ndarray], layout: _Layout, attrs: dict,
-                 point: int, realization: int) -> List[_Damage]:
-    """What is wrong with a finished case: a variable whose checksum differs,
-    or a result that must be a number and is not (whatever its checksum)."""
-    found = {}  # file -> reason, one per file
-    checksum = values.get("checksum")
-    if checksum is not None:
-        names = layout.attrs["checksum"]["variables"].split()
-        differ = [name for index, name in enumerate(names) if name in values and
-                  _case_checksum(attrs["study_fingerprint"], name, point, realization,
-                                 values[name][point, realization])
-                  != checksum[point, realization, index]]
-        if len(differ) == len(names):  # the checksums themselves, rather
-            found[layout.case_file("checksum", point, realization)] = \
-                "does not match any of the case's data"
-        for name in differ if len(differ) < len(names) else ():
-            found[layout.case_file(name, point, realization)] = \
-                "does not match its checksum (changed after it was written)"
-    searched = _FINITE_SEARCHED if attrs.get("input_search_enabled", 1) else ()
-    for name in _FINITE + searched + ("cycles",):
-        if name not in values:
-            continue  # the whole array is gone: named by _read_arrays
-        value = values[name][point, realization]
-        if name == "cycles" and np.any(value < 1):
-            reason = "holds cycles < 1"
-        elif name != "cycles" and not np.all(np.isfinite(value)):
-            reason = "holds non-finite values"
-        else:
-            continue
-        found.setdefault(layout.case_file(name, point, realization), reason)
-    # A file that is gone says so, whichever check found it.
-    return [_Damage(file, reason if layout.exists(file) else "is missing",
-                    (point, realization)) for file, reason in found.items()]
-
-
-def _consolidated(path: Path) -> dict:
-    """The store's consolidated metadata (``.zmetadata``: every array's and
-    group's metadata, the root attributes under ".zattrs")."""
-    if not path.exists():
-        raise StoreMismatchError(f"{path}: no results store there")
-    if not path.is_dir():
-        raise StoreMismatchError(f"{path} exists but is not a viscorough results "
-                                 "store (it is a file); choose another path")
-    file = path / ".zmetadata"
-    if not file.is_file():
-        if (path / ".zgroup").is_file() or (path / ".zattrs").is_file():
-            raise StoreDamagedError(
-                f"{path} is damaged: its consolidated metadata {file} are missing. "
-                "If nothing else was lost, rebuild them with python3 -c \"import "
-                f"zarr; zarr.consolidate_metadata('{path}', zarr_format=2)\" (the "
-                "cases are verified when the store is next read); otherwise restore "
-                "the store from a copy, or start over (--overwrite or a new path).")
-        raise StoreMismatchError(f"{path} exists but is not a viscorough results "
-                                 f"store (it has no {file.name}); choose another path")
-    try:
-        metadata = json.loads(file.read_text())["metadata"]
-        attrs = metadata[".zattrs"]
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as error:
-        raise StoreDamagedError(f"{path} is damaged: {file} cannot be read "
-                                f"({type(error).__name__}: {error}); restore the store "
-                                "from a copy, or start over (--overwrite or a new "
-                                "path)") from None
-    if not isinstance(attrs, dict) or "study_fingerprint" not in attrs:
-        raise StoreMismatchError(f"{path} exists but is not a viscorough results "
-                                 "store (no study in its attributes); choose another "
-                                 "path")
-    return metadata
-
-
-def _checksummed(path: Path, attrs: dict) -> bool:
-    """Whether the store has checksums; refuses a format this version cannot read."""
-    store_format = int(attrs.get("store_format", 1))
-    if store_format > STORE_FORMAT:
-        from . import __version__
-
-        raise StoreMismatchError(
-            f"{path} was written by viscorough {attrs.get('viscorough_version')} in "
-            f"store format {store_format}; this viscorough ({__version__}) reads "
-            f"formats up to {STORE_FORMAT}: upgrade viscorough to read it")
-    return store_format >= 2
-
-
-def _legacy_note(path: Path, attrs: dict) -> str:
-    searched = ", W~_max, Omega_max" if attrs.get("input_search_enabled", 1) else ""
-    return (f"{path} was written by viscorough {attrs.get('viscorough_version')} in "
-            "store format 1, without per-case checksums: its finished cases are "
-            "checked only for files that do not decode and for missing or non-finite "
-            f"W~, cycles, lambda{searched}")
-
-
-def _identity(attrs: dict) -> tuple:
-    """What tells this store from another made at the same path."""
-    return attrs.get("store_id"), attrs.get("created")
-
-
-# ----------------------------------------------------------------------------
-# Locks
-
-
-def _try_lock(descriptor: int, file: Path) -> bool:
-    """Take the lock if no one holds it; False if someone does."""
-    try:
-        if fcntl is not None:
-            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        else:  # pragma: no cover - Windows
-            msvcrt.locking(descriptor, msvcrt.LK_NBLCK, 1)
-    except (BlockingIOError, PermissionError):
-        return False
-    except OSError as error:
-        os.close(descriptor)
-        raise StoreBusyError(f"cannot lock {file} ({error}): its file system does "
-                             "not support file locks; put the store on one that "
-                             "does (a local disk)") from None
-    return True
-
-
-class _FileLock:
-    """An exclusive lock on a file (flock): held until release() or the death
-    of this process (kill -9 included: the kernel drops it). The file names
-    its holder, for the message of whoever is refused."""
-
-    def __init__(self, file: Path, descriptor: int):
-        self.file = file
-        self._descriptor: Optional[int] = descriptor
-
-    @classmethod
-    def acquire(cls, file: Path, what) -> "_FileLock":
-        """Raises StoreBusyError if a live process holds it, FileNotFoundError if
-        its folder is gone."""
-        while True:
-            descriptor = os.open(file, os.O_RDWR | os.O_CREAT, 0o644)
-            if not _try_lock(descriptor, file):
-                os.lseek(descriptor, 0, os.SEEK_SET)
-                holder = os.read(descriptor, 256).decode(errors="replace").split()
-                os.close(descriptor)
-                who = f"process {' on '.join(holder[:2])}" if holder else \
-                    "another process"  # it has not yet written its name
-                raise StoreBusyError(f"{what} is in use by {who}; wait for it to "
-                                     "finish")
-            try:
-                same = os.path.samestat(os.stat(file), os.fstat(descriptor))
-            except FileNotFoundError:
-                same = False
-            if same:
-                break
-            # Its last holder removed it while this process opened it: the file
-            # now at that name (if any) is the lock.
-            os.close(descriptor)
-        os.ftruncate(descriptor, 0)
-        os.write(descriptor, f"{os.getpid()} {socket.gethostname()}\n".encode())
-        return cls(file, descriptor)
-
-    def release(self) -> None:
-        if self._descriptor is None:
-            return
-        try:
-            # Removed while still held, so that no one locks a file on its way out.
-            if os.path.samestat(os.stat(self.file), os.fstat(self._descriptor)):
-                os.unlink(self.file)
-        except FileNotFoundError:
-            pass
-        finally:
-            os.close(self._descriptor)
-            self._descriptor = None
-
-
-class _LostCreationRace(Exception):
-    """Another run created the store first."""
-
-
-def _remove_leftovers(path: Path) -> None:
-    """Remove what runs killed while creating or deleting the store at `path`
-    left beside it; a creation in progress holds its lock file and is kept."""
-    if not path.parent.is_dir():
-        return
-    prefix = glob.escape(f".{path.name}.")
-    for trash in path.parent.glob(prefix + "*.deleting"):
-        shutil.rmtree(trash, ignore_errors=True)  # a deleted store on its way out
-    markers = path.parent.glob(prefix + "*.creating.lock")
-    leftovers = set(path.parent.glob(prefix + "*.creating")) | {
-        marker.with_suffix("") for marker in markers}
-    for temporary in sorted(leftovers):
-        try:
-            marker = _FileLock.acquire(temporary.with_name(temporary.name + ".lock"),
-                                       temporary)
-        except (StoreBusyError, OSError):
-            continue  # its run is creating the store now
-        try:
-            shutil.rmtree(temporary, ignore_errors=True)
-        finally:
-            marker.release()
-
-
-def _delete_store(path: Path) -> None:
-    """Delete the folder at `path` (overwrite), unless a live run holds it."""
-    if not path.is_dir():
-        path.unlink()
-        return
-    try:
-        held = _FileLock.acquire(path / _LOCK, path)
-    except FileNotFoundError:
-        return  # already gone
-    trash = path.with_name(f".{path.name}.{uuid.uuid4().hex}.deleting")
-    try:
-        os.rename(path, trash)  # at once: no run sees it half deleted
-        held.file = trash / _LOCK
-    finally:
-        held.release()
-    shutil.rmtree(trash, ignore_errors=True)
 
 
 # ----------------------------------------------------------------------------
@@ -950,15 +410,6 @@ def _load(path: Path, note: bool) -> xr.Dataset:
     if note and not checksummed:
         warnings.warn(StoreWarning(_legacy_note(path, attrs)), stacklevel=3)
     return ds
-
-
-def _damaged(path: Path, damage: Sequence[_Damage]) -> str:
-    cases = {item.case for item in damage if item.case is not None}
-    what = f"{len(cases)} case(s) and " if cases else ""
-    return (f"{path} is damaged: {what}{len(damage)} file(s) do not hold what was "
-            f"written:\n{_listed(damage)}\nRun the study on this store again "
-            f"(viscorough run STUDY -o {path}; the study is in the store's study_toml "
-            "attribute) to recompute the damaged cases, or restore it from a copy.")
 
 
 def study_of(results) -> Study:
