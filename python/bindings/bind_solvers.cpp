@@ -36,7 +36,9 @@ void bind_solvers(py::module_& module) {
                  return SolverOptions{tol, max_iterations,
                                       parse_preconditioner(preconditioner)};
                }),
-           py::arg("tol") = 1e-10, py::arg("max_iterations") = 20000,
+           // The C++ defaults, not restated (Python passes options.Options' own).
+           py::arg("tol") = SolverOptions{}.tol,
+           py::arg("max_iterations") = SolverOptions{}.max_iterations,
            py::arg("preconditioner") = "patch")
       .def_readwrite("tol", &SolverOptions::tol)
       .def_readwrite("max_iterations", &SolverOptions::max_iterations);

@@ -26,7 +26,7 @@ class SolverOptions:
     tol: float
     max_iterations: int
     def __init__(
-        self, tol: float = 1e-10, max_iterations: int = 20000,
+        self, tol: float = ..., max_iterations: int = ...,
         preconditioner: str = "patch",
     ) -> None: ...
 

@@ -48,19 +48,10 @@ from .study_file import SECTIONS, read_study, write_study
 from .study_sections import (GridSpec, LawSpec, MaterialSpec, Point, ProfileSpec,
                              SearchSpec, SolverSpec, StudyError, keys_of)
 
-__all__ = [
-    "Study",
-    "StudyError",
-    "MaterialSpec",
-    "ProfileSpec",
-    "LawSpec",
-    "GridSpec",
-    "SearchSpec",
-    "SolverSpec",
-    "Point",
-    "SEED_RULE",
-    "PAPER_OMEGA",
-]
+from . import study_sections as _sections
+
+# Study, and the section classes it is made of (re-exported from study_sections).
+__all__ = ["Study", "SEED_RULE", "PAPER_OMEGA", *_sections.__all__]
 
 SEED_RULE = "realization r uses the profile seed (seed + r) at every parameter point"
 
