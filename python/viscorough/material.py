@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from scipy.optimize import brentq
 
 from . import _core, checks
 
@@ -16,8 +18,10 @@ __all__ = ["Material"]
 class Material:
     """Creep function J(t) = 1/E0 - sum_m C_m exp(-t / tau_m) and Poisson ratio nu.
 
-    Build it with :meth:`standard_linear_solid`, :meth:`prony` or
-    :meth:`elastic`. SI units: E0 in Pa, creep_coefficients in 1/Pa, times in s.
+    Build it with :meth:`standard_linear_solid`, :meth:`prony`, :meth:`elastic`
+    or, from the relaxation form E_R(t) = E0 + sum_i E_i exp(-t / rho_i),
+    :meth:`generalized_maxwell` (:meth:`relaxation_terms` gives that form back).
+    SI units: E0 in Pa, creep_coefficients in 1/Pa, times in s.
     A value out of its range raises viscorough.checks.ParameterError (a
     ValueError naming it); a rule between parameters, a plain ValueError.
     """
@@ -79,6 +83,37 @@ class Material:
         return cls(E0=E0, creep_coefficients=creep_coefficients, times=times, nu=nu)
 
     @classmethod
+    def generalized_maxwell(
+        cls,
+        E0: float,
+        moduli: Sequence[float],
+        relaxation_times: Sequence[float],
+        nu: float = 0.5,
+    ) -> "Material":
+        """The relaxation form E_R(t) = E0 + sum_i E_i exp(-t / rho_i) (DESIGN.md §11).
+
+        E0 is the relaxed (long-time) modulus, moduli the E_i >= 0 (Pa),
+        relaxation_times the rho_i > 0 (s); E_inf = E0 + sum E_i. Converted
+        exactly to the creep form the solver uses (the retardation times are
+        the zeros of s E(s), by bracketed root finding); terms with E_i = 0
+        are dropped, equal relaxation times merged.
+        """
+        E0 = checks.positive("E0", E0, " (Pa)")
+        moduli = checks.each("moduli", _as_list(moduli), checks.nonnegative, " (Pa)")
+        relaxation_times = checks.each(
+            "relaxation_times", _as_list(relaxation_times), checks.positive, " (s)")
+        if len(moduli) != len(relaxation_times):
+            raise ValueError(
+                "moduli and relaxation_times must have the same length, got "
+                f"{len(moduli)} and {len(relaxation_times)}"
+            )
+        E_inf = E0 + sum(moduli)
+        if not np.isfinite(E_inf):
+            raise ValueError(f"E0 + sum(moduli) (E_inf) must be finite, got {E_inf}")
+        coefficients, times = _relaxation_to_creep(E0, moduli, relaxation_times)
+        return cls(E0=E0, creep_coefficients=coefficients, times=times, nu=nu)
+
+    @classmethod
     def elastic(cls, E: float, nu: float = 0.5) -> "Material":
         """A purely elastic solid of Young's modulus E."""
         return cls(E0=checks.positive("E", E, " (Pa)"), nu=nu)
@@ -100,44 +135,164 @@ class Material:
             value = value - c * np.exp(-t / tau)
         return value
 
-    def complex_modulus(self, omega) -> np.ndarray:
-        """E(omega) = 1 / (i omega J(omega)) (Pa)."""
+    def creep_compliance(self, t) -> np.ndarray:
+        """J(t) (1/Pa) for t >= 0: the strain after a unit stress step (= creep)."""
+        return self.creep(t)
+
+    def complex_compliance(self, omega) -> np.ndarray:
+        """J*(omega) = i omega Ĵ(i omega) = 1/E0 - sum_m C_m i omega tau_m /
+        (1 + i omega tau_m) (1/Pa), omega in rad/s."""
         iw = 1j * np.asarray(omega, dtype=float)
-        compliance = np.full_like(iw, 1.0 / self.E0)
+        # Summed as 1/E_inf + sum_m C_m / (1 + i omega tau_m): every term then
+        # has the sign of its neighbours. The form above cancels to 1/E_inf at
+        # high frequency, losing E_inf/E0 ulps (measured 3e-13 in |J* E* - 1|
+        # for E_inf/E0 = 1e3, against 8.9e-16 this way).
+        compliance = np.full_like(iw, 1.0 / self.E_inf)
         for c, tau in zip(self.creep_coefficients, self.times):
-            compliance = compliance - c * iw * tau / (1.0 + iw * tau)
-        return 1.0 / compliance
+            compliance = compliance + c / (1.0 + iw * tau)
+        return compliance
+
+    def complex_modulus(self, omega) -> np.ndarray:
+        """E*(omega) = 1 / J*(omega) (Pa), omega in rad/s; equal to
+        E0 + sum_i E_i i omega rho_i / (1 + i omega rho_i) (DESIGN.md §11)."""
+        return 1.0 / self.complex_compliance(omega)
+
+    def storage_modulus(self, omega) -> np.ndarray:
+        """E'(omega) = Re E*(omega) (Pa), omega in rad/s."""
+        return np.real(self.complex_modulus(omega))
+
+    def loss_modulus(self, omega) -> np.ndarray:
+        """E''(omega) = Im E*(omega) (Pa), omega in rad/s."""
+        return np.imag(self.complex_modulus(omega))
+
+    def loss_tangent(self, omega) -> np.ndarray:
+        """tan delta = E''(omega) / E'(omega), omega in rad/s."""
+        modulus = self.complex_modulus(omega)
+        return np.imag(modulus) / np.real(modulus)
+
+    def relaxation_terms(self) -> tuple[np.ndarray, np.ndarray]:
+        """(moduli E_i in Pa, relaxation_times rho_i in s), rho_i ascending, with
+        E_R(t) = E0 + sum_i E_i exp(-t / rho_i): the input of
+        :meth:`generalized_maxwell` that gives this material back."""
+        moduli, relaxation_times = _creep_to_relaxation(
+            self.E0, self.creep_coefficients, self.times)
+        return np.array(moduli), np.array(relaxation_times)
 
     def relaxation_spectrum(self) -> tuple[np.ndarray, np.ndarray]:
-        """(E_k, beta_k) with E_R(t) = E0 + sum_k E_k exp(-beta_k t).
-
-        From s E(s) = prod(s + a_m) / Q(s), a_m = 1/tau_m, by partial fractions;
-        the relaxation rates beta_k are minus the roots of Q.
-        """
-        if self.terms == 0:
-            return np.zeros(0), np.zeros(0)
-        rates = 1.0 / np.asarray(self.times)
-        numerator = np.poly(-rates)
-        q = numerator / self.E0
-        for m, c in enumerate(self.creep_coefficients):
-            others = np.poly(-np.delete(rates, m))
-            q = q - c * np.polymul([1.0, 0.0], others)
-        roots = np.roots(q)
-        beta = -np.real(roots)
-        dq = np.polyder(q)
-        amplitudes = -np.polyval(numerator, -beta) / (beta * np.polyval(dq, -beta))
-        return np.real(amplitudes), beta
+        """(E_k, beta_k) with E_R(t) = E0 + sum_k E_k exp(-beta_k t): the
+        :meth:`relaxation_terms` with rates beta_k = 1/rho_k (1/s)."""
+        moduli, relaxation_times = self.relaxation_terms()
+        return moduli, 1.0 / relaxation_times
 
     def relaxation_modulus(self, t) -> np.ndarray:
         """E_R(t) (Pa): the stress after a unit strain step."""
         t = np.asarray(t, dtype=float)
-        amplitudes, beta = self.relaxation_spectrum()
+        moduli, relaxation_times = self.relaxation_terms()
         value = np.full_like(t, self.E0)
-        for e, b in zip(amplitudes, beta):
-            value = value + e * np.exp(-b * t)
+        for modulus, rho in zip(moduli, relaxation_times):
+            value = value + modulus * np.exp(-t / rho)
         return value
 
     def to_core(self) -> "_core.Material":
         return _core.Material(
             self.E0, list(self.creep_coefficients), list(self.times), self.nu
         )
+
+
+# --- the exact relaxation <-> creep conversion (DESIGN.md §11) ---------------------
+#
+# With J̄(s) = s Ĵ(s) = 1/E0 - sum_m C_m s/(s + 1/tau_m) and
+# Ē(s) = s Ê(s) = E0 + sum_i E_i s/(s + 1/rho_i), the two forms are one solid
+# when J̄ Ē = 1. On the negative real axis each side is a "secular function"
+#     phi(y) = offset + sum_k weight_k / (pole_k - y),  offset > 0, weights > 0,
+# in the variable where its other poles lie above its own:
+#   * creep -> relaxation, y = -s (a rate): phi = J̄, poles 1/tau_m,
+#     weights C_m/tau_m, offset 1/E_inf; its zeros are the rates 1/rho_i;
+#   * relaxation -> creep, y = -1/s (a time): phi = Ē, poles rho_i,
+#     weights E_i rho_i, offset E0; its zeros are the times tau_m.
+# Either way the amplitude of the term at a zero y is 1/(y phi'(y)) (the residue).
+# np.roots on the product polynomial loses everything over many decades (a
+# 30-term creep series over 20 decades gave a NaN modulus and |J*E* - 1| = 0.73
+# with the NaN dropped); the bracketed roots below keep ~1e-15.
+
+
+def _as_list(values):
+    return [values] if np.ndim(values) == 0 else values
+
+
+def _distinct_terms(amplitudes, times):
+    """Terms with amplitude > 0, equal times merged, by ascending time."""
+    merged = {}
+    for amplitude, time in zip(amplitudes, times):
+        if amplitude > 0.0:
+            merged[time] = merged.get(time, 0.0) + amplitude
+    times = sorted(merged)
+    return np.array([merged[t] for t in times]), np.array(times)
+
+
+def _secular_zeros(offset: float, weights: np.ndarray, poles: np.ndarray):
+    """The zeros y_k of phi(y) = offset + sum weights / (poles - y) and their
+    amplitudes 1/(y_k phi'(y_k)); poles distinct and ascending, all > 0.
+
+    Brackets: phi' = sum weights/(poles - y)^2 > 0, so phi rises from -inf to
+    +inf between consecutive poles (one zero in each gap), and from -inf to
+    offset > 0 above the last pole, where phi(y) >= offset - sum(weights) /
+    (y - last pole) puts the zero below last pole + sum(weights)/offset. No
+    zero lies below the first pole (phi rises from offset there).
+    Each zero is found as its distance delta from the nearer pole of its gap
+    (the upper one of the last), so that the distances pole_k - y that the
+    residues need keep full relative precision even for a zero within a few
+    ulps of a pole, which neither y nor log y would give.
+    """
+    zeros, amplitudes = np.empty(poles.size), np.empty(poles.size)
+    for k in range(poles.size):
+        if k + 1 < poles.size:
+            width = poles[k + 1] - poles[k]
+            from_middle = poles - poles[k] - 0.5 * width
+            # phi rises: a zero below the middle of the gap when phi(middle) > 0.
+            below_middle = offset + np.sum(weights / from_middle) > 0.0
+            origin, side = (k, 1.0) if below_middle else (k + 1, -1.0)
+            reach = 0.75 * width  # the zero's side of the middle, a margin more
+        else:
+            origin, side = k, 1.0
+            reach = 2.0 * np.sum(weights) / offset  # twice the bound: phi > 0 there
+        gaps = poles - poles[origin]
+        others = np.arange(poles.size) != origin
+
+        def scaled_phi(delta):
+            # delta * phi(pole + side delta): finite at delta = 0, where its sign
+            # (-side weight) is the one next to the pole; the other poles are
+            # at least a quarter gap away.
+            return -side * weights[origin] + delta * (
+                offset + np.sum(weights[others] / (gaps[others] - side * delta)))
+
+        delta = brentq(scaled_phi, 0.0, reach, xtol=np.finfo(float).tiny,
+                       rtol=4.0 * np.finfo(float).eps, maxiter=500)
+        distances = gaps - side * delta
+        zeros[k] = poles[origin] + side * delta
+        amplitudes[k] = 1.0 / (zeros[k] * np.sum(weights / distances / distances))
+    return zeros, amplitudes
+
+
+@functools.lru_cache(maxsize=128)  # relaxation_modulus is called in loops
+def _creep_to_relaxation(E0: float, coefficients: tuple, times: tuple):
+    """(moduli, relaxation_times) ascending, as tuples (immutable in the cache)."""
+    # 1/E_inf > 0 (__post_init__), rounded as Material.E_inf rounds it.
+    inverse_glassy = 1.0 / E0 - sum(coefficients)
+    coefficients, times = _distinct_terms(coefficients, times)
+    if times.size == 0:
+        return (), ()
+    rates = 1.0 / times[::-1]  # ascending poles
+    relaxation_rates, moduli = _secular_zeros(
+        inverse_glassy, coefficients[::-1] * rates, rates)
+    return tuple(moduli[::-1]), tuple(1.0 / relaxation_rates[::-1])
+
+
+def _relaxation_to_creep(E0: float, moduli, relaxation_times):
+    """(creep_coefficients, times) ascending in time, as tuples."""
+    moduli, relaxation_times = _distinct_terms(moduli, relaxation_times)
+    if relaxation_times.size == 0:
+        return (), ()
+    times, coefficients = _secular_zeros(
+        E0, moduli * relaxation_times, relaxation_times)
+    return tuple(coefficients), tuple(times)
