@@ -7,11 +7,11 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, lsq_linear
 
 from . import _core, checks
 
-__all__ = ["Material"]
+__all__ = ["Material", "MaterialFit"]
 
 
 @dataclass(frozen=True)
@@ -114,6 +114,60 @@ class Material:
         return cls(E0=E0, creep_coefficients=coefficients, times=times, nu=nu)
 
     @classmethod
+    def fit(
+        cls,
+        frequency: Sequence[float],
+        storage: Sequence[float],
+        loss: Sequence[float],
+        nu: float = 0.5,
+        terms_per_decade: int = 1,
+        frequency_unit: str = "rad/s",
+    ) -> "MaterialFit":
+        """Fit a generalized Maxwell solid to measured E'(omega), E''(omega) (DMA).
+
+        frequency: strictly increasing, in frequency_unit ("rad/s" or "Hz",
+        then omega = 2 pi f); storage E' and loss E'' in Pa, one per frequency,
+        all finite and > 0. The relaxation times are fixed on the grid
+        log10 rho = k / terms_per_decade (k integer) from half a decade below
+        1/omega_max to half a decade above 1/omega_min; E0 and the E_i >= 0 by
+        bounded linear least squares on the relative residuals of E' and E''
+        (DESIGN.md §11). Returns a :class:`MaterialFit`: the material (creep
+        form, by :meth:`generalized_maxwell`), the residual, the kept terms and
+        how many came out zero. Bad data raise ParameterError naming the column
+        and the row, e.g. "storage[3]".
+        """
+        omega, storage, loss = _fit_data(frequency, storage, loss, frequency_unit)
+        terms_per_decade = checks.integer("terms_per_decade", terms_per_decade, 1)
+        grid = _relaxation_time_grid(omega, terms_per_decade)
+        if 2 * omega.size < grid.size + 1:
+            raise checks.ParameterError(
+                "frequency", f"needs at least {(grid.size + 2) // 2} rows for the "
+                f"{grid.size + 1} unknowns (E0 and {grid.size} terms at "
+                f"terms_per_decade={terms_per_decade}), got {omega.size}")
+        relaxed, moduli = _bounded_relaxation_fit(omega, storage, loss, grid)
+        # An E0 this far below the lowest E' is set by nothing in the data (a
+        # liquid's E' ~ omega^2 gives 0 or a rounding residue), and a creep form
+        # with E_inf/E0 near 1/eps cannot hold it.
+        if relaxed < _SMALLEST_RELAXED_FRACTION * storage[0]:
+            raise ValueError(
+                f"the fit gives a relaxed modulus E0 = {relaxed:.3g} Pa, below "
+                f"{_SMALLEST_RELAXED_FRACTION:g} of the lowest-frequency E' "
+                f"({storage[0]:.3g} Pa): the data show no rubbery plateau (E' "
+                "still falls at the lowest frequency); measure, or shift, to "
+                "lower frequencies")
+        kept = moduli > 0.0
+        material = cls.generalized_maxwell(relaxed, moduli[kept], grid[kept], nu=nu)
+        relative = np.concatenate([material.storage_modulus(omega) / storage,
+                                   material.loss_modulus(omega) / loss]) - 1.0
+        return MaterialFit(
+            material=material,
+            residual=float(np.sqrt(np.mean(relative**2))),
+            relaxation_times=tuple(grid[kept].tolist()),
+            moduli=tuple(moduli[kept].tolist()),
+            dropped=int(np.count_nonzero(~kept)),
+        )
+
+    @classmethod
     def elastic(cls, E: float, nu: float = 0.5) -> "Material":
         """A purely elastic solid of Young's modulus E."""
         return cls(E0=checks.positive("E", E, " (Pa)"), nu=nu)
@@ -197,6 +251,101 @@ class Material:
         return _core.Material(
             self.E0, list(self.creep_coefficients), list(self.times), self.nu
         )
+
+
+@dataclass(frozen=True)
+class MaterialFit:
+    """What :meth:`Material.fit` gives: the fitted material and how well it fits.
+
+    residual: rms over all rows of the relative residuals E'_fit/E'_data - 1
+    and E''_fit/E''_data - 1 (of the material as returned); relaxation_times
+    (s, ascending) and moduli (Pa): the terms kept, E_i > 0, the material's
+    relaxation form (its E0 is material.E0); dropped: how many terms of the
+    grid came out zero.
+    """
+
+    material: Material
+    residual: float
+    relaxation_times: tuple
+    moduli: tuple
+    dropped: int
+
+
+# --- fitting E'(omega), E''(omega) (DESIGN.md §11) ----------------------------------
+
+# Half a decade of relaxation times beyond each end of the window: a Maxwell
+# term's loss peak E_i omega rho / (1 + omega^2 rho^2) is about a decade wide at
+# half height, so terms just outside still shape E'' at the edges, while terms
+# further out act on the window only through tails (E_i omega rho below it,
+# E_i / (omega rho) above it) that the data cannot tell apart from their
+# neighbours', which would leave columns the least squares cannot resolve.
+_GRID_EXTENSION_DECADES = 0.5
+
+# The smallest E0, as a fraction of E' at the lowest frequency, that a fit
+# reports: below it the data do not determine E0 (see Material.fit).
+_SMALLEST_RELAXED_FRACTION = 1e-6
+
+
+def _fit_data(frequency, storage, loss, frequency_unit):
+    """(omega in rad/s, E', E'') as arrays, each entry checked, by column and row."""
+    checks.choice("frequency_unit", frequency_unit, ("rad/s", "Hz"))
+    given = (("frequency", frequency, f" ({frequency_unit})"),
+             ("storage", storage, " (Pa)"), ("loss", loss, " (Pa)"))
+    columns = {name: np.array(checks.each(name, values, checks.positive, unit))
+               for name, values, unit in given}
+    rows = columns["frequency"].size
+    for name in ("storage", "loss"):
+        if columns[name].size != rows:
+            raise checks.ParameterError(
+                name, f"must have one row per frequency ({rows}), got "
+                f"{columns[name].size}")
+    if rows < 2:
+        raise checks.ParameterError(
+            "frequency", f"needs at least 2 rows (a window to fit over), got {rows}")
+    frequency = columns["frequency"]
+    unsorted = np.flatnonzero(np.diff(frequency) <= 0.0)
+    if unsorted.size:
+        row = unsorted[0] + 1
+        raise checks.ParameterError(
+            f"frequency[{row}]", f"must be > frequency[{row - 1}] = "
+            f"{frequency[row - 1]} (strictly increasing), got {frequency[row]}")
+    omega = 2.0 * np.pi * frequency if frequency_unit == "Hz" else frequency
+    return omega, columns["storage"], columns["loss"]
+
+
+def _relaxation_time_grid(omega, terms_per_decade):
+    """rho_k = 10^(k / terms_per_decade) (s) over [10^-0.5 / omega_max,
+    10^0.5 / omega_min]: anchored to whole decades, so that fits of overlapping
+    windows share their times; an end within 1e-9 decade of a grid point keeps it."""
+    low = (-np.log10(omega[-1]) - _GRID_EXTENSION_DECADES) * terms_per_decade
+    high = (-np.log10(omega[0]) + _GRID_EXTENSION_DECADES) * terms_per_decade
+    slack = 1e-9 * terms_per_decade
+    steps = np.arange(np.ceil(low - slack), np.floor(high + slack) + 1.0)
+    return 10.0 ** (steps / terms_per_decade)
+
+
+def _bounded_relaxation_fit(omega, storage, loss, relaxation_times):
+    """(E0, E_i) >= 0 minimising the relative residuals of E' and E''.
+
+    Rows: E'(omega_j)/E'_j - 1 and E''(omega_j)/E''_j - 1; columns: E0 and the
+    E_i. Columns scaled to unit norm (the bounds are unchanged by a positive
+    scale) since their sizes differ by many decades. BVLS, an active-set
+    method, puts a zero weight exactly on its bound, and its free weights solve
+    the unconstrained least squares over the free columns (the KKT conditions),
+    so dropping the zero terms needs no refit: it would give the same weights.
+    """
+    omega_rho = omega[:, None] * relaxation_times[None, :]
+    storage_columns = omega_rho**2 / (1.0 + omega_rho**2)
+    loss_columns = omega_rho / (1.0 + omega_rho**2)
+    design = np.vstack([
+        np.column_stack([np.ones_like(omega), storage_columns]) / storage[:, None],
+        np.column_stack([np.zeros_like(omega), loss_columns]) / loss[:, None],
+    ])
+    scale = np.linalg.norm(design, axis=0)
+    solution = lsq_linear(design / scale, np.ones(design.shape[0]),
+                          bounds=(0.0, np.inf), method="bvls")
+    weights = solution.x / scale
+    return float(weights[0]), weights[1:]
 
 
 # --- the exact relaxation <-> creep conversion (DESIGN.md §11) ---------------------

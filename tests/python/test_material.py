@@ -228,3 +228,150 @@ def test_generalized_maxwell_refuses_bad_input(arguments, named):
     good = dict(E0=1e6, moduli=[1e6, 2e6], relaxation_times=[0.1, 1.0], nu=0.5)
     with pytest.raises(ValueError, match=named):
         vr.Material.generalized_maxwell(**{**good, **arguments})
+
+
+# --- fitting E'(omega), E''(omega) ---------------------------------------------------
+# Truth: a generalized Maxwell solid's E* summed directly (maxwell_modulus above).
+# Material.fit puts its relaxation times at 10^(k / terms_per_decade) s from half
+# a decade below 1/omega_max to half a decade above 1/omega_min, so the window
+# 10^-13.5 .. 10^14.5 rad/s at one term per decade has exactly the 30 times
+# 1e-15 .. 1e14 s.
+FIT_TIMES = 10.0 ** np.arange(-15.0, 15.0)
+FIT_E0 = 1e6
+FIT_MODULI = 3e7 * (1.0 + 0.6 * np.sin(1.3 * np.arange(30)))  # uneven, all > 0
+FIT_OMEGA = np.logspace(-13.5, 14.5, 561)  # 20 per decade
+
+
+def fit_truth(omega=FIT_OMEGA):
+    return maxwell_modulus(FIT_E0, FIT_MODULI, FIT_TIMES, omega)
+
+
+def relative_errors(material, modulus, omega=FIT_OMEGA):
+    """E'_fit/E' - 1 and E''_fit/E'' - 1 at every frequency, as one array."""
+    return np.concatenate([material.storage_modulus(omega) / modulus.real,
+                           material.loss_modulus(omega) / modulus.imag]) - 1.0
+
+
+def test_fit_recovers_a_30_term_model_on_its_grid():
+    # The data are exactly representable on the fit's grid, so the bounded least
+    # squares has a zero-residual solution. Measured max relative errors over the
+    # window: E' 1.4e-13, E'' 2.9e-13; the moduli 1.1e-14, E0 3.0e-13.
+    modulus = fit_truth()
+    fit = vr.Material.fit(FIT_OMEGA, modulus.real, modulus.imag, nu=0.4)
+    assert isinstance(fit, vr.material.MaterialFit) and fit.material.nu == 0.4
+    np.testing.assert_allclose(fit.relaxation_times, FIT_TIMES, rtol=1e-15)
+    assert fit.dropped == 0
+    assert np.max(np.abs(relative_errors(fit.material, modulus))) <= 1e-6
+    np.testing.assert_allclose(fit.moduli, FIT_MODULI, rtol=1e-6)
+    assert fit.material.E0 == pytest.approx(FIT_E0, rel=1e-6)
+    assert fit.residual <= 1e-6
+
+
+def test_fit_residual_is_at_the_noise_level():
+    # 1 % multiplicative Gaussian noise on E' and E'', independent, seeded. The
+    # relative residuals are then the noise (sigma = 0.01, to first order) less
+    # its projection on the p = 31 columns: E[rms^2] = sigma^2 (n - p) / n over
+    # n = 1122 rows (fewer free columns where a weight sits on its bound:
+    # between that and sigma), and rms^2 ~ sigma^2 chi^2_{n-p} / n has a relative
+    # spread of 1/sqrt(2 (n - p)) = 2.1 % in rms. Bounds: five spreads either
+    # side. Measured residual 0.968 % (seeds 0-5: 0.966 .. 1.017 %).
+    # The fit's own error against the truth is the projected part, rms about
+    # sigma sqrt(p / n) = 0.17 %: measured 0.19 %, bound 0.5 %.
+    sigma, rows, unknowns = 0.01, 2 * FIT_OMEGA.size, FIT_TIMES.size + 1
+    rng = np.random.default_rng(0)
+    noise = 1.0 + sigma * rng.standard_normal((2, FIT_OMEGA.size))
+    modulus = fit_truth()
+    fit = vr.Material.fit(FIT_OMEGA, modulus.real * noise[0], modulus.imag * noise[1])
+    spread = 1.0 / np.sqrt(2.0 * (rows - unknowns))
+    expected_low = sigma * np.sqrt((rows - unknowns) / rows)
+    assert expected_low * (1.0 - 5.0 * spread) <= fit.residual
+    assert fit.residual <= sigma * (1.0 + 5.0 * spread)
+    error = relative_errors(fit.material, modulus)
+    assert np.sqrt(np.mean(error**2)) <= 0.5 * sigma
+
+
+def test_fit_drops_the_terms_that_come_out_zero():
+    # A standard linear solid (rho = 1 s, on the grid) over 1e-3 .. 1e3 rad/s:
+    # the grid has the 7 times 1e-3 .. 1e3 s, the fit keeps the terms with
+    # E_i > 0 and counts the rest. Measured: 5 dropped, E' within 1.6e-15,
+    # E'' within 2.0e-15.
+    solid = vr.Material.generalized_maxwell(1e6, [9e6], [1.0])
+    omega = np.logspace(-3.0, 3.0, 61)
+    fit = vr.Material.fit(omega, solid.storage_modulus(omega),
+                          solid.loss_modulus(omega))
+    assert len(fit.moduli) == len(fit.relaxation_times)
+    assert len(fit.moduli) + fit.dropped == 7
+    assert np.all(np.array(fit.moduli) > 0.0)
+    assert fit.material.terms == len(fit.moduli)
+    np.testing.assert_allclose(fit.material.storage_modulus(omega),
+                               solid.storage_modulus(omega), rtol=1e-9)
+    np.testing.assert_allclose(fit.material.loss_modulus(omega),
+                               solid.loss_modulus(omega), rtol=1e-9)
+
+
+def test_fit_in_hertz_is_the_fit_in_radians_per_second():
+    frequency_hz = np.logspace(-4.0, 2.0, 61)
+    omega = 2.0 * np.pi * frequency_hz
+    modulus = fit_truth(omega)
+    in_hz = vr.Material.fit(frequency_hz, modulus.real, modulus.imag,
+                            terms_per_decade=2, frequency_unit="Hz")
+    in_rad = vr.Material.fit(omega, modulus.real, modulus.imag, terms_per_decade=2)
+    assert in_hz == in_rad
+    # The unit matters: the same numbers read as rad/s are another window.
+    misread = vr.Material.fit(frequency_hz, modulus.real, modulus.imag,
+                              terms_per_decade=2)
+    assert misread.material != in_rad.material
+
+
+@pytest.mark.parametrize(
+    ("column", "row", "value", "named"),
+    [
+        ("frequency", 2, np.nan, r"frequency\[2\]"),
+        ("frequency", 0, 0.0, r"frequency\[0\] must be finite and > 0"),
+        ("frequency", 3, "1.0", r"frequency\[3\]"),
+        ("storage", 1, np.inf, r"storage\[1\]"),
+        ("storage", 4, 0.0, r"storage\[4\]"),
+        ("loss", 0, -1.0, r"loss\[0\]"),
+        ("loss", 5, np.nan, r"loss\[5\]"),
+    ],
+)
+def test_fit_refuses_bad_values_naming_column_and_row(column, row, value, named):
+    data = dict(frequency=np.logspace(-2.0, 2.0, 9).tolist(),
+                storage=[2e6] * 9, loss=[1e5] * 9)
+    data[column][row] = value
+    with pytest.raises(ValueError, match=named):
+        vr.Material.fit(**data)
+
+
+@pytest.mark.parametrize(
+    ("changes", "named"),
+    [
+        (dict(frequency=[1.0, 2.0, 2.0, 4.0]), r"frequency\[2\] must be > frequency"),
+        (dict(frequency=[1.0, 3.0, 2.0, 4.0]), r"frequency\[2\] must be > frequency"),
+        (dict(storage=[2e6] * 3), "storage must have one row per frequency"),
+        (dict(loss=[1e5] * 5), "loss must have one row per frequency"),
+        (dict(frequency=[1.0], storage=[2e6], loss=[1e5]),
+         "frequency needs at least 2 rows"),
+        (dict(terms_per_decade=20), "frequency needs at least"),
+        (dict(terms_per_decade=0), "terms_per_decade"),
+        (dict(frequency_unit="kHz"), "frequency_unit"),
+        (dict(storage=2e6), "storage must be a list"),
+        (dict(nu=0.7), "nu"),
+    ],
+)
+def test_fit_refuses_bad_data(changes, named):
+    data = dict(frequency=[1.0, 10.0, 100.0, 1000.0], storage=[2e6] * 4,
+                loss=[1e5] * 4)
+    with pytest.raises(ValueError, match=named):
+        vr.Material.fit(**{**data, **changes})
+
+
+@pytest.mark.parametrize("relaxation_time", [1.0, 10.0**0.3])
+def test_fit_refuses_data_without_a_rubbery_plateau(relaxation_time):
+    # A Maxwell liquid (E0 = 0, E' ~ omega^2 at low frequency), its time on the
+    # grid and off it: the fit's E0 came out 3.9e-13 Pa (a rounding residue,
+    # which the creep form cannot hold: E_inf/E0 ~ 1e18) and 0, both refused.
+    omega = np.logspace(-2.0, 2.0, 41)
+    modulus = maxwell_modulus(0.0, [1e6], [relaxation_time], omega)
+    with pytest.raises(ValueError, match="relaxed modulus E0"):
+        vr.Material.fit(omega, modulus.real, modulus.imag)
