@@ -21,7 +21,7 @@ except ImportError as _error:  # a source tree, or a build for another Python
 
 from .dimensionless import DimensionlessResult, dimensionless
 from .laws import LoadHistory, SeparationHistory, SinusoidalSeparation
-from .material import Material
+from .material import Material, MaterialFit
 from .options import Options
 from .profile import Profile
 from .self_affine import self_affine_profile
@@ -49,6 +49,7 @@ __all__ = [
     "Profile",
     "self_affine_profile",
     "Material",
+    "MaterialFit",
     "SinusoidalSeparation",
     "SeparationHistory",
     "LoadHistory",
