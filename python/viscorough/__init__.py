@@ -21,6 +21,7 @@ except ImportError as _error:  # a source tree, or a build for another Python
 
 from .dimensionless import DimensionlessResult, dimensionless
 from .laws import LoadHistory, SeparationHistory, SinusoidalSeparation
+from .linear_response import LinearResponse, linear_response
 from .material import Material, MaterialFit
 from .options import Options
 from .profile import Profile
@@ -60,6 +61,8 @@ __all__ = [
     "ElasticSolution",
     "ConvergenceError",
     "dimensionless",
+    "linear_response",
+    "LinearResponse",
     "DimensionlessResult",
     "__version__",
 ]

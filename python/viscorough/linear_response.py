@@ -1,0 +1,172 @@
+"""The linear-response estimate of the work per cycle, W = pi k E''(omega) ds^2.
+
+For a small sinusoid s(t) = s0 - ds sin(omega t) about the mean gap s0, while
+the discrete contact set C stays the one at s0, the gap condition on C,
+s - h_C + G_CC p_C / E = 0 (DESIGN.md sections 1-2), is linear in s: the
+pressure on C is p_C = E G_CC^-1 (h_C - s), and the load P = a 1^T p_C moves
+as P = P0 - E k~ (s - s0) with the contact stiffness per unit modulus
+
+    k~ = -(1/E) dP/ds = a 1^T G_CC^-1 1      (dimensionless: P per unit length),
+
+G_CC the kernel at unit modulus on C (its 2 (1 - nu^2) included), a = lambda/N.
+Being linear, the viscoelastic response is the elastic one with E replaced by
+the relaxation modulus (Lee-Radok on a fixed set): in the steady cycle
+P(t) = P0 + k~ ds (E' sin(omega t) + E'' cos(omega t)), and
+
+    W = closed integral of P d(-s) = pi k~ E''(omega) ds^2,
+    W~ = W / (E0 h_rms^2) = pi k~ (E''/E0) ds~^2   (paper's groups, DESIGN.md s. 5).
+
+That is exact for the discrete model while C holds (to the time scheme's
+error, which the estimate does not have); once the contact edges move over the
+cycle it is an estimate, which over-predicts W (issue 16).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from . import _core, checks
+from .material import Material
+from .options import Options
+from .profile import Profile
+from .simulate import ConvergenceError, elastic_contact
+
+__all__ = ["linear_response", "LinearResponse"]
+
+# CG on G_CC x = 1 stops at ||r|| <= this fraction of ||1||. The error of
+# k~ = a 1^T x is then e^T G_CC e <= ||r||^2 / lambda_min (CG's iterate
+# minimises the energy error, so 1^T x converges quadratically in the
+# residual): measured 1e-13 relative against a dense Cholesky solve at
+# N = 4096 and 16384 (paper's base profile, s~0 = 0.35).
+_STIFFNESS_TOL = 1e-12
+
+
+@dataclass(frozen=True)
+class LinearResponse:
+    """The linear-response estimate at one mean gap and amplitude (SI units).
+
+    stiffness: k~ = -(1/E) dP/ds at the mean gap, the exact contact stiffness
+    of the contact set there (dimensionless for a profile, P per unit length);
+    0 when nothing touches. separation: s0 (m); amplitude: ds (m);
+    contact_fraction: A/lambda of that set; h_rms: the profile's (m), for the
+    dimensionless work; material: whose loss modulus E'' sets the work.
+    """
+
+    stiffness: float
+    separation: float
+    amplitude: float
+    contact_fraction: float
+    h_rms: float
+    material: Material
+
+    def dissipated_work(self, omega) -> np.ndarray:
+        """W = pi k~ E''(omega) ds^2: J per cycle per unit length, at the angular
+        frequencies omega (rad/s, >= 0; array in, array out)."""
+        omega = _frequencies(omega)
+        return np.pi * self.stiffness * self.material.loss_modulus(omega) * (
+            self.amplitude**2)
+
+    def dimensionless_work(self, omega) -> np.ndarray:
+        """W~ = W / (E0 h_rms^2) = pi k~ (E''/E0) ds~^2 at omega (rad/s); for the
+        paper's Omega = omega tau, pass Omega / tau."""
+        return self.dissipated_work(omega) / (self.material.E0 * self.h_rms**2)
+
+
+def linear_response(
+    profile: Profile,
+    material: Material,
+    separation: float,
+    amplitude: float,
+    *,
+    options: Optional[Options] = None,
+    **settings,
+) -> LinearResponse:
+    """The estimate W = pi k~ E''(omega) ds^2 for s(t) = separation - amplitude
+    sin(omega t) (module docstring): one elastic solve at the mean gap for its
+    contact set, then k~ = a 1^T G_CC^-1 1 on that set by conjugate gradients.
+
+    Why the set's exact stiffness and not a finite difference of two solves:
+    the discrete load-separation law is piecewise linear (linear on each
+    contact set), so the set's stiffness is exactly what a cycle that keeps
+    the set sees, while a difference quotient needs a step small enough to stay
+    on one set (sets change every ~1e-4 h_rms on a fine grid) and divides the
+    solves' tolerance by that step.
+
+    separation: mean gap s0 > 0 (m); amplitude: ds in (0, separation) (m).
+    options / settings: the elastic solve's (:data:`viscorough.options.
+    SOLVE_SETTINGS`: solver, tol, max_iterations, preconditioner).
+    """
+    if not isinstance(profile, Profile):
+        raise TypeError("profile must be a viscorough.Profile")
+    if not isinstance(material, Material):
+        raise TypeError("material must be a viscorough.Material")
+    separation = checks.positive("separation", separation, " (mean gap, m)")
+    amplitude = checks.positive("amplitude", amplitude, " (m)")
+    if not amplitude < separation:
+        raise checks.ParameterError(
+            "amplitude", f"must lie in (0, separation) = (0, {separation:g}) m (the "
+            f"mean gap separation - amplitude stays > 0), got {amplitude:g}")
+    # The contact set at s0 does not depend on the modulus; E0 is the relaxed
+    # state about which the steady cycle oscillates.
+    solution = elastic_contact(profile, material.E0, material.nu, separation=separation,
+                               options=options, **settings)
+    contact = np.flatnonzero(solution.pressure > 0)
+    kernel = _core.Kernel(profile.size, profile.length, material.nu)
+    stiffness = profile.spacing * _sum_of_inverse(kernel, contact)
+    return LinearResponse(stiffness=float(stiffness), separation=separation,
+                          amplitude=amplitude,
+                          contact_fraction=contact.size / profile.size,
+                          h_rms=profile.h_rms, material=material)
+
+
+def _sum_of_inverse(kernel, contact: np.ndarray) -> float:
+    """1^T G_CC^-1 1 by conjugate gradients with FFT products (G_CC is positive
+    definite for a proper subset C: G's only null vector, the constant, is not
+    supported on C). Dense Cholesky gives the same to 1e-13 but costs 3.5 s at
+    |C| = 3236 against 0.06 s (N = 16384)."""
+    if contact.size == 0:
+        return 0.0
+    full = np.zeros(kernel.size)
+
+    def product(values):
+        full[contact] = values
+        return kernel.apply(full)[contact]
+
+    rhs = np.ones(contact.size)
+    solution = np.zeros(contact.size)
+    residual = rhs.copy()
+    direction = residual.copy()
+    squared = residual @ residual
+    target = (_STIFFNESS_TOL * np.sqrt(rhs @ rhs))**2
+    # In exact arithmetic CG ends within |C| steps; round-off may need more.
+    for _ in range(4 * contact.size + 10):
+        if squared <= target:
+            return float(rhs @ solution)
+        image = product(direction)
+        step = squared / (direction @ image)
+        solution += step * direction
+        residual -= step * image
+        new_squared = residual @ residual
+        direction = residual + (new_squared / squared) * direction
+        squared = new_squared
+    raise ConvergenceError(
+        f"contact stiffness: CG on the {contact.size} contact points did not reach "
+        f"the relative residual {_STIFFNESS_TOL:g} (got "
+        f"{np.sqrt(squared / (rhs @ rhs)):.3e})")
+
+
+def _frequencies(omega) -> np.ndarray:
+    try:
+        omega = np.asarray(omega, dtype=float)
+    except (TypeError, ValueError):
+        raise checks.ParameterError(
+            "omega", f"must be numbers (angular frequency, rad/s), got {omega!r}"
+        ) from None
+    if not np.all(np.isfinite(omega) & (omega >= 0)):
+        bad = omega[~(np.isfinite(omega) & (omega >= 0))].ravel()[0]
+        raise checks.ParameterError(
+            "omega", f"must be finite and >= 0 (angular frequency, rad/s), got {bad}")
+    return omega
