@@ -56,6 +56,7 @@ import numpy as np
 from .dimensionless import dimensionless
 from .grid import grid_of
 from .laws import SinusoidalSeparation
+from .linear_response import linear_response
 from .search import coarse_grid, find_peak
 from .simulate import simulate
 from .study import Study
@@ -75,6 +76,10 @@ class CaseResult:
     solver_calls: simulate() calls; wall_time, cpu_time: seconds (the CPU time
     of the worker process: the cost of the case even on a busy machine);
     wavelength: lambda (m), the period along x (Lx of a surface).
+    stiffness: k~ = -(1/E) dP/ds, the contact stiffness per unit modulus at
+    the law's mean gap (:func:`viscorough.linear_response`; dimensionless, on
+    a surface per cell per unit lambda); NaN when read from a store of format
+    2, which does not hold it.
     """
 
     point: int
@@ -92,6 +97,7 @@ class CaseResult:
     wall_time: float
     cpu_time: float
     wavelength: float
+    stiffness: float
 
 
 @dataclass
@@ -148,6 +154,7 @@ def run_case(study: Study, point: int, realization: int) -> CaseResult:
         return float(dimensionless(result, h_rms=h_rms, tau=tau).dissipated_work[-1])
 
     work = np.array([work_at(omega) for omega in study.omega])
+    stiffness = _stiffness(study, profile, material)
     calls = len(study.omega)
     search = study.search
     if search.enabled:
@@ -176,7 +183,22 @@ def run_case(study: Study, point: int, realization: int) -> CaseResult:
         search_work=np.asarray(search_work, float), solver_calls=int(calls),
         wall_time=time.perf_counter() - started,
         cpu_time=time.process_time() - cpu_started, wavelength=_wavelength(profile),
+        stiffness=stiffness,
     )
+
+
+def _stiffness(study: Study, geometry, material) -> float:
+    """k~ of a case: the contact stiffness per unit modulus at the law's mean gap
+    s0 = s~0 h_rms (one elastic solve with the study's contact-solve settings,
+    then 1^T G_CC^-1 1; viscorough.linear_response). Dimensionless and set by
+    the dimensionless problem alone, so a similar case's copy shares it."""
+    h_rms = geometry.h_rms
+    # k~ does not depend on the amplitude (only the estimated W does, as ds^2):
+    # a law with ds <= 0 gets an amplitude linear_response accepts.
+    amplitude = abs(study.law.ds) or 0.5 * study.law.s0
+    estimate = linear_response(geometry, material, separation=study.law.s0 * h_rms,
+                               amplitude=amplitude * h_rms, options=study.solver)
+    return estimate.stiffness
 
 
 def _wavelength(geometry) -> float:
@@ -720,9 +742,9 @@ def _plan(study: Study, pending: List[Case], status: np.ndarray,
 
 def _copy(study: Study, source: CaseResult, point: int,
           realization: int) -> CaseResult:
-    """The results of `source` for a similar case: the same W~ and search, the
-    case's own point, seed and wavelength, and no cost (solver_calls 0 marks a
-    copy in the store)."""
+    """The results of `source` for a similar case: the same W~, search and k~
+    (all dimensionless), the case's own point, seed and wavelength, and no cost
+    (solver_calls 0 marks a copy in the store)."""
     # Generating the profile is cheap next to solving, and gives lambda exactly
     # as run_case would (for "gaussian" amplitudes it depends on the seed).
     wavelength = _wavelength(study.make_geometry(point, realization))

@@ -17,8 +17,10 @@ Integrity. Every read (a resumed run, figures, export) checks every finished
 case (:mod:`viscorough.store_integrity`). A resumed run recomputes the damaged
 cases (and rewrites damaged coordinates from the study), and says which;
 figures and export refuse the store (:class:`StoreDamagedError`), naming the
-case and the file. Stores of format 1 (no checksums) are still read, with a
-note (:class:`StoreWarning`): their results cost compute time.
+case and the file. Stores of format 1 (no checksums) and 2 (no contact
+stiffness k~) are still read, with a note (:class:`StoreWarning`): their
+results cost compute time. Their k~ reads as NaN, and a run resumed on them
+stores its cases without it (the metadata are never rewritten).
 
 One writer at a time: a run holds the store's lock while it writes, and
 ``overwrite`` takes it before it deletes a store (:mod:`viscorough.store_lock`).
@@ -52,9 +54,10 @@ import zarr
 from .store_errors import (StoreBusyError, StoreDamagedError, StoreMismatchError,
                            StoreWarning)
 from .store_integrity import (_check_values, _checksummed, _consolidated, _damaged,
-                              _identity, _Layout, _legacy_note, _listed, _read_arrays)
+                              _format_note, _identity, _Layout, _listed, _read_arrays)
 from .store_layout import STORE_FORMAT  # noqa: F401 - viscorough.store.STORE_FORMAT
 from .store_layout import (_CASE_DTYPES, _CASE_FIELDS, _FORMAT_2, STATUS_DONE,
+                           _case_dtypes,
                            STATUS_FAILED, STATUS_PENDING, _case_checksum, _chunks,
                            _coordinates, _empty_dataset)
 from .store_lock import (_LOCK, _delete_store, _FileLock, _LostCreationRace,
@@ -108,6 +111,7 @@ class ResultStore:
         self._group = None
         self._status: Optional[np.ndarray] = None  # checked, while locked
         self._checksummed: Optional[bool] = None
+        self._variables: Optional[list] = None  # the case variables it holds
         self._fingerprint: Optional[str] = None  # cached: it may read a profile file
 
     @classmethod
@@ -205,7 +209,12 @@ class ResultStore:
         metadata = _consolidated(self.path)
         attrs = metadata[".zattrs"]
         self._checksummed = _checksummed(self.path, attrs)
-        return _Layout(self.path, metadata), attrs
+        layout = _Layout(self.path, metadata)
+        if self._checksummed:  # in the order of the checksums
+            self._variables = layout.attrs["checksum"]["variables"].split()
+        else:
+            self._variables = list(_case_dtypes(1))
+        return layout, attrs
 
     def _inspect(self):
         """Read the store back: (the status with every damaged finished case
@@ -257,8 +266,9 @@ class ResultStore:
             warnings.warn(StoreWarning(
                 f"{self.path}: the coordinate(s) {', '.join(repaired)} were damaged "
                 "and are rewritten from the study"), stacklevel=4)
-        if not self._checksummed:
-            warnings.warn(StoreWarning(_legacy_note(self.path, attrs)), stacklevel=4)
+        note = _format_note(self.path, attrs)
+        if note is not None:
+            warnings.warn(StoreWarning(note), stacklevel=4)
         from . import __version__
 
         created_by = attrs.get("viscorough_version")
@@ -283,7 +293,8 @@ class ResultStore:
         return [(p, r) for p, r in self.study.cases() if status[p, r] != STATUS_DONE]
 
     def _stored_values(self, case) -> Dict[str, np.ndarray]:
-        """A CaseResult as the values its variables store, in their dtypes."""
+        """A CaseResult as the values its variables store, in their dtypes (those
+        the store holds: an older format has fewer)."""
         n_eval = self.group["search_omega"].shape[-1]
         trace = np.full((2, n_eval), np.nan)
         count = min(n_eval, case.search_omega.size)
@@ -293,8 +304,10 @@ class ResultStore:
                   "search_work": trace[1]}
         for name in _CASE_FIELDS:
             values[name] = getattr(case, name)
-        return {name: np.asarray(value).astype(_CASE_DTYPES[name])
-                for name, value in values.items()}
+        if self._variables is None:
+            self._layout()
+        return {name: np.asarray(values[name]).astype(_CASE_DTYPES[name])
+                for name in self._variables}
 
     def write(self, case) -> None:
         """Store a finished case (a CaseResult): its data, its checksums, and its
@@ -303,21 +316,20 @@ class ResultStore:
         values = self._stored_values(case)
         for name, value in values.items():
             group[name][p, r, ...] = value
-        if self._checksummed is None:
-            self._layout()
         if self._checksummed:
             if self._fingerprint is None:
                 self._fingerprint = self.study.fingerprint()
             group["checksum"][p, r, :] = [
                 _case_checksum(self._fingerprint, name, p, r, values[name])
-                for name in _CASE_DTYPES]
+                for name in self._variables]
         group["status"][p, r] = STATUS_DONE
         if self._status is not None:
             self._status[p, r] = STATUS_DONE
 
     def read(self, point: int, realization: int) -> dict:
         """A stored case back, as the fields of a CaseResult (``CaseResult(**)``);
-        the search trace without its unused (NaN) tail."""
+        the search trace without its unused (NaN) tail; a variable an older
+        store format lacks (stiffness) as NaN."""
         group, p, r = self.group, int(point), int(realization)
         search_omega = np.asarray(group["search_omega"][p, r, :], float)
         search_work = np.asarray(group["search_work"][p, r, :], float)
@@ -330,6 +342,9 @@ class ResultStore:
         )
         flags = ("peak_at_edge", "search_converged")
         for name in _CASE_FIELDS:
+            if name not in group:
+                case[name] = float("nan")
+                continue
             value = group[name][p, r].item()  # a Python int or float
             case[name] = bool(value) if name in flags else value
         return case
@@ -389,7 +404,7 @@ def open_results(path) -> xr.Dataset:
 def _load(path: Path, note: bool) -> xr.Dataset:
     metadata = _consolidated(path)
     attrs = metadata[".zattrs"]
-    checksummed = _checksummed(path, attrs)
+    _checksummed(path, attrs)  # refuses a format newer than this version reads
     layout = _Layout(path, metadata)
     try:
         with xr.open_zarr(path, consolidated=True, chunks=None) as lazy:
@@ -407,8 +422,15 @@ def _load(path: Path, note: bool) -> xr.Dataset:
     damage = _check_values(values, layout, attrs)
     if damage:
         raise StoreDamagedError(_damaged(path, damage))
-    if note and not checksummed:
-        warnings.warn(StoreWarning(_legacy_note(path, attrs)), stacklevel=3)
+    for name, (_, variable_attrs) in _CASE_FIELDS.items():
+        if name not in ds:  # an older format (module docstring): NaN, noted
+            ds[name] = (("point", "realization"),
+                        np.full((ds.sizes["point"], ds.sizes["realization"]), np.nan),
+                        {**variable_attrs, "comment": "not stored (store format "
+                         f"{int(attrs.get('store_format', 1))})"})
+    note_text = _format_note(path, attrs)
+    if note and note_text is not None:
+        warnings.warn(StoreWarning(note_text), stacklevel=3)
     return ds
 
 

@@ -228,12 +228,21 @@ def _checksummed(path: Path, attrs: dict) -> bool:
     return store_format >= 2
 
 
-def _legacy_note(path: Path, attrs: dict) -> str:
+def _format_note(path: Path, attrs: dict) -> Optional[str]:
+    """What a store of an older format lacks, for a note; None for this format."""
+    store_format = int(attrs.get("store_format", 1))
+    if store_format >= STORE_FORMAT:
+        return None
+    stiffness = ("it has no contact stiffness k~ (read as NaN; a resumed run "
+                 "stores its cases without it)")
+    if store_format >= 2:
+        return (f"{path} was written by viscorough {attrs.get('viscorough_version')} "
+                f"in store format {store_format}: {stiffness}")
     searched = ", W~_max, Omega_max" if attrs.get("input_search_enabled", 1) else ""
     return (f"{path} was written by viscorough {attrs.get('viscorough_version')} in "
             "store format 1, without per-case checksums: its finished cases are "
             "checked only for files that do not decode and for missing or non-finite "
-            f"W~, cycles, lambda{searched}")
+            f"W~, cycles, lambda{searched}; and {stiffness}")
 
 
 def _identity(attrs: dict) -> tuple:

@@ -22,6 +22,7 @@ solver_calls       point, realization                 simulate() calls
 wall_time          point, realization                 seconds
 cpu_time           point, realization                 CPU seconds of the worker
 wavelength         point, realization                 period lambda (m)
+stiffness          point, realization                 k~ = -(1/E) dP/ds at s0 (**)
 checksum           point, realization, case_variable  see "Checksums"
 status             point, realization                 0 pending, 1 done, -1 failed
 =================  =================================  ==========================
@@ -29,6 +30,17 @@ status             point, realization                 0 pending, 1 done, -1 fail
 (*) On a surface (a [surface] study), W~ = w lambda/(E0 h_rms^2), w = W/(Lx Ly),
 lambda = Lx (DESIGN.md section 10; :func:`viscorough.dimensionless`), and the
 wavelength is Lx.
+
+(**) The contact stiffness per unit modulus of the contact set at the law's
+mean gap, :func:`viscorough.linear_response` (dimensionless; on a surface per
+cell per unit lambda): the small-amplitude estimate W~ = pi k~ (E''/E0) ds~^2
+(issue 16).
+
+Store formats. 1: no checksums, no store_id. 2: per-case checksums. 3 (this
+version): the case variable ``stiffness`` added (and checksummed). Stores of
+formats 1 and 2 are still read: their ``stiffness`` is not stored, and reads
+give it as NaN with a note (:func:`viscorough.store_integrity._format_note`);
+a run resumed on them stores the cases it computes without k~.
 
 Every array is chunked one case per chunk (:func:`_chunks`): a case is
 written by replacing whole chunk files (:mod:`viscorough.store` says why).
@@ -67,7 +79,7 @@ from .study import SEED_RULE, Study
 
 __all__ = ["STATUS_DONE", "STATUS_FAILED", "STATUS_PENDING", "STORE_FORMAT"]
 
-STORE_FORMAT = 2  # 1: no checksums, no store_id
+STORE_FORMAT = 3  # 1: no checksums, no store_id; 2: no stiffness (module docstring)
 # zarr-python 3 writes both formats and needs to be told; 2 writes only format 2.
 _FORMAT_2 = {"zarr_format": 2} if int(zarr.__version__.split(".")[0]) >= 3 else {}
 STATUS_PENDING, STATUS_DONE, STATUS_FAILED = 0, 1, -1
@@ -90,15 +102,26 @@ _CASE_FIELDS = {
                         "units": "s"}),
     "wavelength": ("f8", {"long_name": "period lambda of the profile",
                           "units": "m"}),
+    "stiffness": ("f8", {"long_name": "contact stiffness per unit modulus "
+                                      "k~ = -(1/E) dP/ds at the mean gap s0 "
+                                      "(viscorough.linear_response)", "units": "1"}),
 }
+# The case variables a store format added (absent from older stores).
+_ADDED_IN = {"stiffness": 3}
 # Every variable a case writes (checksummed, in this order), with its stored dtype.
 _CASE_DTYPES = {"work": "f8", "cycles": "i4", "search_omega": "f8",
                 "search_work": "f8",
                 **{name: dtype for name, (dtype, _) in _CASE_FIELDS.items()}}
 # What a finished case must hold, whatever its checksum says (a NaN W~ is no result).
-_FINITE = ("work", "wavelength")
+_FINITE = ("work", "wavelength", "stiffness")
 _FINITE_SEARCHED = ("work_max", "omega_max")
 _CHECKSUM_DIM = "case_variable"
+
+
+def _case_dtypes(store_format: int = STORE_FORMAT) -> Dict[str, str]:
+    """The case variables a store of `store_format` holds, in checksum order."""
+    return {name: dtype for name, dtype in _CASE_DTYPES.items()
+            if _ADDED_IN.get(name, 1) <= store_format}
 
 
 def _flat_attrs(study: Study) -> Dict[str, object]:
@@ -145,8 +168,13 @@ _WORK_GROUP = {"profile": "W~ = W/(E0 h_rms^2)",
                "surface": "W~ = w lambda/(E0 h_rms^2), w = W/(Lx Ly), lambda = Lx"}
 
 
-def _empty_dataset(study: Study, store_id: str) -> xr.Dataset:
+def _empty_dataset(study: Study, store_id: str,
+                   store_format: int = STORE_FORMAT) -> xr.Dataset:
+    """The store of `study` before any case. store_format = 2 makes the store
+    the previous version made (its case variables only; the tests of reading
+    old stores use it)."""
     coords = _coordinates(study)
+    dtypes = _case_dtypes(store_format)
     work_group = _WORK_GROUP[study.geometry.SECTION]
     n_points, n_real = len(coords["point"][1]), study.realizations
     n_omega, n_eval = len(study.omega), len(coords["evaluation"][1])
@@ -170,22 +198,24 @@ def _empty_dataset(study: Study, store_id: str) -> xr.Dataset:
                     "flag_meanings": "pending done failed", "units": "1"}),
     }
     for name, (dtype, attrs) in _CASE_FIELDS.items():
+        if name not in dtypes:
+            continue
         fill = np.nan if dtype == "f8" else 0
         data[name] = (case_dims, np.full((n_points, n_real), fill, dtype), attrs)
     checksum_attrs = {
         "long_name": "first 8 bytes of the SHA-256 of each case variable (see "
-                     "viscorough.store)", "variables": " ".join(_CASE_DTYPES)}
+                     "viscorough.store)", "variables": " ".join(dtypes)}
     checksum_attrs.update({f"sha256_{name}": _coordinate_sha256(values)
                            for name, (_, values, _) in coords.items()})
     data["checksum"] = (case_dims + (_CHECKSUM_DIM,),
-                        np.zeros((n_points, n_real, len(_CASE_DTYPES)), "i8"),
+                        np.zeros((n_points, n_real, len(dtypes)), "i8"),
                         checksum_attrs)
     from . import __version__
 
     attrs = {
         "title": f"viscorough study {study.name}",
         "description": study.description,
-        "store_format": STORE_FORMAT,
+        "store_format": int(store_format),
         "store_id": store_id,
         "study_toml": study.to_toml(),
         "study_canonical": json.dumps(study.canonical(), sort_keys=True),

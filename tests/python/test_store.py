@@ -48,6 +48,7 @@ def fake_case(study: Study, point: int, realization: int) -> CaseResult:
         search_converged=True, search_omega=np.array([1.0, 2.0, 3.0]),
         search_work=np.array([0.1, 0.2, 0.15]) * tag, solver_calls=9 + point,
         wall_time=0.25 * tag, cpu_time=0.2 * tag, wavelength=1e-2 * tag,
+        stiffness=40.0 + tag,
     )
 
 
@@ -57,7 +58,7 @@ def test_layout_units_and_inputs(tmp_path, study):
     ds = store.dataset()
     assert dict(ds.sizes) == {"point": 3, "realization": 2, "omega": 3,
                               "evaluation": study.search.max_evaluations + 3,
-                              "case_variable": 12}
+                              "case_variable": 13}
     assert ds["checksum"].attrs["variables"].split()[:2] == ["work", "cycles"]
     assert ds["work"].dims == ("point", "realization", "omega")
     assert ds["work_max"].dims == ("point", "realization")
