@@ -17,6 +17,12 @@ from typing import Optional, Sequence
 
 __all__ = ["main", "build_parser"]
 
+_REPRODUCE_OUTPUT = "viscorough-reproduce"
+
+
+class _UsageError(Exception):
+    """Options that do not go together (exit status 2, as argparse's)."""
+
 _EPILOG = ("Studies are TOML files (SI units; s0, ds and Omega dimensionless) with "
            "a [profile] or a [surface] section; see examples/paper_study.toml and "
            "examples/surface_study.toml. Results are Zarr stores; rerunning a study "
@@ -136,9 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
                     "report.md with Figs. 5-6, tables and Kruskal-Wallis tests. "
                     "Interrupt it at any time; rerun the same command to resume.",
     )
-    reproduce.add_argument("-o", "--output", default="viscorough-reproduce",
+    reproduce.add_argument("-o", "--output", default=_REPRODUCE_OUTPUT,
                            metavar="DIR",
-                           help="output folder (default: ./viscorough-reproduce)")
+                           help="output folder (default: ./viscorough-reproduce, "
+                                "with --surface ./viscorough-reproduce-surface)")
     reproduce.add_argument("--realizations", type=_positive_int, metavar="R",
                            help="realizations (default 150, the paper's; with "
                                 "--study, the file's)")
@@ -146,6 +153,23 @@ def build_parser() -> argparse.ArgumentParser:
                            help="run this study file instead of the paper's")
     reproduce.add_argument("--no-example", action="store_true",
                            help="skip Figs. 2-4 (the base case with its fields)")
+    reproduce.add_argument("--surface", action="store_true",
+                           help="the study on areal surfaces instead (issue 13): "
+                                "H = 0.6 to 0.9 on 256 x 256 self-affine surfaces, "
+                                "its 1D counterpart with the same band of scales, "
+                                "and the two side by side")
+    reproduce.add_argument("--quick", action="store_true",
+                           help="with --surface: 30 realizations (about 20 minutes "
+                                "on 2 cores) instead of 150")
+    reproduce.add_argument("--scales", type=_positive_int, metavar="S",
+                           help="with --surface: the band of scales (default 8: "
+                                "256 x 256 points at 8 per shortest wavelength; W~ "
+                                "depends on the band, see the README's resolution "
+                                "study)")
+    reproduce.add_argument("--line-store", metavar="STORE",
+                           help="with --surface: the results store of the paper's "
+                                "1D study (viscorough reproduce), a third column "
+                                "of the side-by-side table")
     _add_execution(reproduce)
 
     export = commands.add_parser(
@@ -238,6 +262,10 @@ def _reproduce(args) -> int:
     from .report import write_report
     from .study import Study
 
+    if args.surface:
+        return _reproduce_surface(args)
+    if args.quick or args.line_store or args.scales:
+        raise _UsageError("--quick, --scales and --line-store go with --surface")
     output = Path(args.output)
     if args.study:
         study = Study.from_toml(args.study)
@@ -258,6 +286,50 @@ def _reproduce(args) -> int:
         timing["Figs. 2-4 (base case)"] = time.perf_counter() - mark
     report = write_report(store, output, example_figures=example, timing=timing)
     print(f"viscorough reproduce: report {report.resolve()}")
+    return 0
+
+
+def _reproduce_surface(args) -> int:
+    """reproduce --surface: the surface study, its 1D counterpart with the
+    same band, the similarities shown on a few cases, and one report."""
+    from .demo import base_case_figures
+    from .execution import run_study
+    from .report import write_report
+    from .surface_study import (line_counterpart, side_by_side_section,
+                                similarity_check, surface_paper_study)
+
+    if args.study:
+        raise _UsageError("--surface runs its own study; leave out --study")
+    if args.line_store:
+        _require_store(args.line_store)
+    realizations = args.realizations or (30 if args.quick else 150)
+    study = surface_paper_study(realizations=realizations, scales=args.scales or 8)
+    line = line_counterpart(study)
+    output = Path(args.output if args.output != _REPRODUCE_OUTPUT
+                  else _REPRODUCE_OUTPUT + "-surface")
+    store, line_store = output / "results.zarr", output / "line.zarr"
+    timing = {}
+    for label, each, path in (("surface study", study, store),
+                              ("1D counterpart", line, line_store)):
+        print(f"viscorough reproduce --surface: {label}, {len(each.cases())} cases "
+              f"({len(each.points())} parameter points x {each.realizations} "
+              f"realizations) in {path}")
+        started = time.perf_counter()
+        run_study(each, path, **_execution(args))
+        timing[f"{label} (this run)"] = time.perf_counter() - started
+    example = {}
+    if not args.no_example:
+        mark = time.perf_counter()
+        example = base_case_figures(study, output)
+        timing["maps, section and loops (base case)"] = time.perf_counter() - mark
+    mark = time.perf_counter()
+    extra = similarity_check(study)
+    timing["similarities shown (4 cases afresh)"] = time.perf_counter() - mark
+    extra += side_by_side_section(store, line_store, args.line_store)
+    report = write_report(store, output, example_figures=example, timing=timing)
+    with open(report, "a", encoding="utf-8") as handle:
+        handle.write("\n".join(extra) + "\n")
+    print(f"viscorough reproduce --surface: report {report.resolve()}")
     return 0
 
 
@@ -314,7 +386,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             warnings.simplefilter("always", StoreWarning)
             warnings.showwarning = show
             return handlers[args.command](args)
-    except StudyError as error:
+    except (StudyError, _UsageError) as error:
         print(f"viscorough {args.command}: {error}", file=sys.stderr)
         return 2
     except (StoreDamagedError, StoreMismatchError, StoreBusyError, StudyFailures,
