@@ -16,7 +16,8 @@ import viscorough as vr
 
 def main() -> None:
     material = vr.Material.standard_linear_solid(E0=1e6, E_inf=1e7, tau=0.1, nu=0.5)
-    grids = ((4, 4), (4, 8), (4, 16), (8, 4), (8, 8), (8, 16), (16, 4), (16, 8))
+    grids = ((4, 4), (4, 8), (4, 16), (8, 4), (8, 8), (8, 16), (16, 4), (16, 8),
+             (32, 4))
     for hurst in (0.6, 0.9):
         for scales, points in grids:
             surface = vr.self_affine_surface(
