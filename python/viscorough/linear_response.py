@@ -38,6 +38,7 @@ from .material import Material
 from .grid import Geometry, grid_of
 from .layer import Layer, boundary_factors
 from .options import Options
+from .fourier import inverse_real_fft, real_fft
 from .simulate import ConvergenceError, elastic_contact
 
 __all__ = ["linear_response", "LinearResponse"]
@@ -143,37 +144,55 @@ def linear_response(
 def _sum_of_inverse(kernel, contact: np.ndarray) -> float:
     """1^T G_CC^-1 1 by conjugate gradients with FFT products (G_CC is positive
     definite for a proper subset C: G's only null vector, the constant, is not
-    supported on C). Dense Cholesky gives the same to 1e-13 but costs 3.5 s at
-    |C| = 3236 against 0.06 s (N = 16384)."""
+    supported on C), preconditioned as the core's "fft" option by the inverse
+    kernel on the whole grid restricted to C (positive definite on C for the
+    same reason). Dense Cholesky gives the same to 1e-13 but costs 3.5 s at
+    |C| = 3236 against 0.06 s (N = 16384); the preconditioner takes a 256 x 256
+    surface at s~0 = 0.35 from 2.0 s to 0.76 s (34 iterations)."""
     if contact.size == 0:
         return 0.0
+    shape = tuple(kernel.shape)
+    half = shape[:-1] + (shape[-1] // 2 + 1,)
+    coefficients = np.asarray(kernel.coefficients).reshape(half)
+    inverse = np.zeros_like(coefficients)
+    inverse[coefficients != 0] = 1.0 / coefficients[coefficients != 0]
+    inverse /= kernel.size  # apply() is irfft(coefficients rfft(x)) / size
     full = np.zeros(kernel.size)
 
     def product(values):
         full[contact] = values
         return kernel.apply(full)[contact]
 
+    def preconditioned(values):
+        full[:] = 0.0
+        full[contact] = values
+        spectrum = real_fft(full.reshape(shape)) * inverse
+        return inverse_real_fft(spectrum, shape).ravel()[contact]
+
     rhs = np.ones(contact.size)
     solution = np.zeros(contact.size)
     residual = rhs.copy()
-    direction = residual.copy()
-    squared = residual @ residual
+    conditioned = preconditioned(residual)
+    direction = conditioned.copy()
+    inner = residual @ conditioned
     target = (_STIFFNESS_TOL * np.sqrt(rhs @ rhs))**2
     # In exact arithmetic CG ends within |C| steps; round-off may need more.
     for _ in range(4 * contact.size + 10):
-        if squared <= target:
+        if residual @ residual <= target:
             return float(rhs @ solution)
+        full[:] = 0.0
         image = product(direction)
-        step = squared / (direction @ image)
+        step = inner / (direction @ image)
         solution += step * direction
         residual -= step * image
-        new_squared = residual @ residual
-        direction = residual + (new_squared / squared) * direction
-        squared = new_squared
+        conditioned = preconditioned(residual)
+        new_inner = residual @ conditioned
+        direction = conditioned + (new_inner / inner) * direction
+        inner = new_inner
     raise ConvergenceError(
         f"contact stiffness: CG on the {contact.size} contact points did not reach "
         f"the relative residual {_STIFFNESS_TOL:g} (got "
-        f"{np.sqrt(squared / (rhs @ rhs)):.3e})")
+        f"{np.sqrt((residual @ residual) / (rhs @ rhs)):.3e})")
 
 
 def _frequencies(omega) -> np.ndarray:
