@@ -56,10 +56,10 @@ def test_the_line_counterpart_has_the_same_band_and_everything_else():
 
 def test_a_measured_surface_has_no_line_counterpart(tmp_path):
     np.save(tmp_path / "map.npy", np.random.default_rng(0).normal(size=(16, 16)))
-    text = (f'realizations = 1\n[material]\nE0 = 1e6\nE_inf = 1e7\ntau = 0.1\n'
-            f'nu = 0.5\n[surface]\nfile = "map.npy"\nsize = [1e-3, 1e-3]\n'
-            f'periodize = "wrap"\n[law]\ns0 = 0.35\nds = 0.035\n'
-            f'[frequencies]\nomega = [6.8]\n')
+    text = ('realizations = 1\n[material]\nE0 = 1e6\nE_inf = 1e7\ntau = 0.1\n'
+            'nu = 0.5\n[surface]\nfile = "map.npy"\nsize = [1e-3, 1e-3]\n'
+            'periodize = "wrap"\n[law]\ns0 = 0.35\nds = 0.035\n'
+            '[frequencies]\nomega = [6.8]\n')
     (tmp_path / "s.toml").write_text(text)
     with pytest.raises(ValueError, match="generated"):
         line_counterpart(Study.from_toml(tmp_path / "s.toml"))
