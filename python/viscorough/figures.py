@@ -36,6 +36,7 @@ __all__ = [
     "creep_curves",
     "work_bell",
     "wmax_boxplots",
+    "stiffness_scatter",
     "material_fit",
     "save_figure",
 ]
@@ -780,6 +781,61 @@ def wmax_boxplots(groups: Mapping[str, Mapping[float, Sequence[float]]],
     axes[0].set_ylabel(_WMAX_LABEL)
     figure.suptitle(r"Maximum dissipated work $\tilde{W}_\mathrm{max}$ over "
                     "realizations", fontsize=10)
+    return _finish(figure, path)
+
+
+_K_LABEL = r"$\tilde{k} = -(1/E)\,\mathrm{d}P/\mathrm{d}s$"
+_SURFACE_K_LABEL = r"$\tilde{k} = -(\lambda/(E L_x L_y))\,\mathrm{d}P/\mathrm{d}s$"
+_SURFACE_WMAX_LABEL = (r"$\tilde{W}_\mathrm{max}$, $\tilde{W} = W/(E_0 "
+                       r"h_\mathrm{rms}^2 \lambda)$")
+_LINE_WMAX_LABEL = r"$\tilde{W}_\mathrm{max}$, $\tilde{W} = W/(E_0 h_\mathrm{rms}^2)$"
+
+
+@_styled
+def stiffness_scatter(stiffness, work_max, hurst=None, path: Optional[PathLike] = None,
+                      surface: bool = False) -> Figure:
+    """W~_max against the contact stiffness k~ at the mean gap, one point per
+    case, coloured by the Hurst exponent (issue 16: the linear-response
+    estimate W~ = pi k~ (E''/E0) ds~^2 ties the two).
+
+    stiffness, work_max: k~ and W~_max of each case (equal shapes, flattened);
+    hurst: H of each case (None or NaN: one colour, no legend). Cases where
+    either value is NaN are left out. surface: the axes name a surface's
+    groups (per unit lambda of the cell). Each H value is one scatter (gid
+    "H=<value>", or "cases" without H), in increasing H.
+    """
+    stiffness = np.asarray(stiffness, dtype=float).ravel()
+    work_max = np.asarray(work_max, dtype=float).ravel()
+    if stiffness.shape != work_max.shape:
+        raise ValueError(f"stiffness and work_max must have the same size, got "
+                         f"{stiffness.size} and {work_max.size}")
+    hurst = (np.full(stiffness.shape, np.nan) if hurst is None else
+             np.asarray(hurst, dtype=float).ravel())
+    if hurst.shape != stiffness.shape:
+        raise ValueError(f"hurst must have one value per case ({stiffness.size}), "
+                         f"got {hurst.size}")
+    kept = np.isfinite(stiffness) & np.isfinite(work_max)
+    if not np.any(kept):
+        raise ValueError("no case has both a finite stiffness and a finite W~_max")
+    figure = _new_figure(4.4, 3.6)
+    ax = figure.subplots()
+    values = np.unique(hurst[kept & np.isfinite(hurst)])
+    colours = mpl.colormaps["viridis"](np.linspace(0.0, 0.9, max(values.size, 1)))
+    for colour, value in zip(colours, values):
+        chosen = kept & (hurst == value)
+        ax.scatter(stiffness[chosen], work_max[chosen], s=14, color=colour,
+                   alpha=0.8, linewidths=0, label=f"$H$ = {value:.3g}",
+                   gid=f"H={value:g}")
+    rest = kept & ~np.isfinite(hurst)
+    if np.any(rest):
+        ax.scatter(stiffness[rest], work_max[rest], s=14, color=BELL_COLOUR,
+                   alpha=0.8, linewidths=0, gid="cases")
+    if values.size:
+        ax.legend(loc="best")
+    ax.set_xlabel(_SURFACE_K_LABEL if surface else _K_LABEL)
+    ax.set_ylabel(_SURFACE_WMAX_LABEL if surface else _LINE_WMAX_LABEL)
+    ax.set_title(r"$\tilde{W}_\mathrm{max}$ against the contact stiffness at "
+                 rf"$\tilde{{s}}_0$ ({int(kept.sum())} cases)")
     return _finish(figure, path)
 
 

@@ -14,6 +14,15 @@ of W~_max of one realization across the values (paired). On a half-plane W~
 depends on the profile's shape only (DESIGN.md section 8): changing h_rms or
 m2 at fixed H rescales the profile without changing its shape, so those
 changes are expected at the level of the solver's tolerances.
+
+The contact stiffness (issue 16). Where the store holds k~ (store format 3),
+the report draws W~_max against k~ (:func:`viscorough.figures.
+stiffness_scatter`) over the cases at the base h_rms and m2 (the other points
+pose the same dimensionless problems), gives Pearson's and Spearman's
+correlations between them (scipy.stats), the per-H medians of both with the
+ratios of the largest H's to the smallest H's, and one sentence that sets
+these against the paper's claim that W~_max does not depend on H. Every
+number is computed from the store.
 """
 
 from __future__ import annotations
@@ -28,7 +37,7 @@ import xarray as xr
 from .store import STATUS_DONE, STATUS_FAILED, open_results, parameter_groups, study_of
 
 __all__ = ["kruskal_wallis", "summary_table", "write_report", "store_figures",
-           "ALPHA"]
+           "stiffness_statistics", "ALPHA"]
 
 ALPHA = 0.05
 _NAMES = {"h_rms": "h_rms", "m2": "m2", "hurst": "H"}
@@ -112,7 +121,9 @@ def store_figures(results, directory, prefix: str = "",
 
     Fig. 5: W~(Omega) over the realizations of the base point (mean and
     spread). Fig. 6: box plots of W~_max for each parameter the grid varies.
-    skip: names ("fig5", "fig6") not to draw.
+    With k~ in the store (format 3): W~_max against k~ ("stiffness",
+    :func:`viscorough.figures.stiffness_scatter`). skip: names ("fig5",
+    "fig6", "stiffness") not to draw.
     """
     from . import figures
 
@@ -140,7 +151,84 @@ def store_figures(results, directory, prefix: str = "",
             stem = directory / f"{prefix}fig6_wmax_boxplots"
             figures.wmax_boxplots(groups, path=stem)
             written["fig6"] = stem.with_name(stem.name + ".png")
+    stiffness, work_max, hurst = _stiffness_cases(ds, study)
+    if "stiffness" not in skip and stiffness.size:
+        stem = directory / f"{prefix}wmax_against_stiffness"
+        figures.stiffness_scatter(stiffness, work_max, hurst, path=stem,
+                                  surface=study.surface is not None)
+        written["stiffness"] = stem.with_name(stem.name + ".png")
     return written
+
+
+def _stiffness_cases(ds: xr.Dataset, study) -> tuple:
+    """(k~, W~_max, H) of the finished cases at the base point's h_rms and m2
+    with a finite k~ and W~_max, flattened (point by point). h_rms and m2 are
+    exact similarities of the problem (DESIGN.md section 8): the other points
+    repeat these cases' dimensionless problems, and would count them twice."""
+    if "stiffness" not in ds:
+        return np.empty(0), np.empty(0), np.empty(0)
+    base = study.base_point()
+    at_base = np.ones(ds.sizes["point"], bool)
+    for name in ("h_rms", "m2"):
+        coordinate, reference = ds[name].values, getattr(base, name)
+        at_base &= (coordinate == reference) | (np.isnan(coordinate) &
+                                                np.isnan(reference))
+    done = (ds["status"].values == STATUS_DONE)[at_base]
+    stiffness = ds["stiffness"].values[at_base]
+    work_max = ds["work_max"].values[at_base]
+    hurst = np.broadcast_to(ds["hurst"].values[at_base, None], stiffness.shape)
+    kept = done & np.isfinite(stiffness) & np.isfinite(work_max)
+    return stiffness[kept], work_max[kept], hurst[kept]
+
+
+def _correlations(x: np.ndarray, y: np.ndarray) -> Dict[str, float]:
+    """Pearson's r and Spearman's rho with their p-values; NaN for fewer than
+    three pairs or a constant variable (no correlation is defined)."""
+    from scipy.stats import pearsonr, spearmanr
+
+    out = {"n": int(x.size), "pearson": math.nan, "pearson_p": math.nan,
+           "spearman": math.nan, "spearman_p": math.nan}
+    if x.size < 3 or np.all(x == x[0]) or np.all(y == y[0]):
+        return out
+    pearson, spearman = pearsonr(x, y), spearmanr(x, y)
+    out.update(pearson=float(pearson[0]), pearson_p=float(pearson[1]),
+               spearman=float(spearman[0]), spearman_p=float(spearman[1]))
+    return out
+
+
+def stiffness_statistics(results) -> Optional[dict]:
+    """What the report says of k~ (module docstring), from a store or Dataset;
+    None when the store has no finite k~ for a finished case.
+
+    Returns {"all": the correlations of W~_max with k~ over the cases
+    (:func:`_correlations`: n, pearson, pearson_p, spearman, spearman_p),
+    "by_hurst": {H: {"n", "stiffness" (median k~), "work_max" (median
+    W~_max), "spearman" (within H)}}, and, where at least two H values have
+    cases, "low"/"high" (the smallest and largest H), "work_ratio" and
+    "stiffness_ratio" (median at high over median at low) and "kruskal" (the
+    Kruskal-Wallis test of W~_max across the H values, :func:`kruskal_wallis`)}.
+    """
+    ds = results if isinstance(results, xr.Dataset) else open_results(results)
+    stiffness, work_max, hurst = _stiffness_cases(ds, study_of(ds))
+    if not stiffness.size:
+        return None
+    out = {"all": _correlations(stiffness, work_max), "by_hurst": {}}
+    for value in np.unique(hurst[np.isfinite(hurst)]):
+        chosen = hurst == value
+        out["by_hurst"][float(value)] = {
+            "n": int(chosen.sum()), "stiffness": float(np.median(stiffness[chosen])),
+            "work_max": float(np.median(work_max[chosen])),
+            "spearman": _correlations(stiffness[chosen], work_max[chosen])["spearman"]}
+    by_hurst = out["by_hurst"]
+    if len(by_hurst) >= 2:
+        low, high = min(by_hurst), max(by_hurst)
+        out.update(low=low, high=high,
+                   work_ratio=by_hurst[high]["work_max"] / by_hurst[low]["work_max"],
+                   stiffness_ratio=by_hurst[high]["stiffness"] /
+                   by_hurst[low]["stiffness"],
+                   kruskal=kruskal_wallis([work_max[hurst == value]
+                                           for value in by_hurst]))
+    return out
 
 
 def _format(value, digits: int = 4) -> str:
@@ -154,12 +242,15 @@ def _format(value, digits: int = 4) -> str:
 
 
 def write_report(results, directory, example_figures: Optional[Dict[str, Path]] = None,
-                 timing: Optional[Dict[str, float]] = None) -> Path:
+                 timing: Optional[Dict[str, float]] = None,
+                 extra_sections: Optional[Sequence[str]] = None) -> Path:
     """Write ``report.md`` (and its figures) for a results store or Dataset.
 
     example_figures: {"fig2": path, ...} of Figs. 2-4 made elsewhere (the base
     case with its fields, see :mod:`viscorough.demo`), linked from the report.
     timing: {"label": seconds} lines for the report's run section.
+    extra_sections: Markdown lines appended at the end of the report (a
+    section made elsewhere, e.g. a comparison with another store).
     """
     ds = results if isinstance(results, xr.Dataset) else open_results(results)
     directory = Path(directory)
@@ -215,7 +306,8 @@ def write_report(results, directory, example_figures: Optional[Dict[str, Path]] 
                        ("fig3", "Fig. 3: pressure distribution"),
                        ("fig4", "Fig. 4: hysteresis loops"),
                        ("fig5", "Fig. 5: W~ against Omega (base point)"),
-                       ("fig6", "Fig. 6: W~_max against h_rms, m2 and H")):
+                       ("fig6", "Fig. 6: W~_max against h_rms, m2 and H"),
+                       ("stiffness", "W~_max against the contact stiffness k~")):
         if key in figures:
             try:
                 relative = Path(figures[key]).resolve().relative_to(
@@ -229,6 +321,8 @@ def write_report(results, directory, example_figures: Optional[Dict[str, Path]] 
     else:
         table = summary_table(ds["work_max"].where(ds["status"] == 1).values)
         lines += ["## W~_max", "", _table_header(), _table_row("all", table), ""]
+    lines += _stiffness_section(ds)
+    lines += list(extra_sections or [])
 
     path = directory / "report.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
@@ -308,3 +402,81 @@ def _statistics_section(ds: xr.Dataset, study) -> list:
               f"Cases whose maximum was not bracketed (W~_max a lower bound): "
               f"{edges}.", ""]
     return lines + detail
+
+
+def _stiffness_section(ds: xr.Dataset) -> list:
+    """The report's lines on k~ (module docstring): nothing to compute without
+    k~ (a store of format 2, or no finished case), then a line that says so."""
+    title = ["## W~_max and the contact stiffness k~", ""]
+    statistics = stiffness_statistics(ds)
+    if statistics is None:
+        stored = "stiffness" in ds and not np.all(np.isnan(ds["stiffness"].values))
+        reason = ("no finished case has both k~ and W~_max" if stored else
+                  "this store does not hold k~ (store format "
+                  f"{int(ds.attrs.get('store_format', 1))}; rerun the study in a "
+                  "new store to get it)")
+        return title + [f"No k~ to compare: {reason}.", ""]
+    every = statistics["all"]
+    lines = title + [
+        "k~ = -(1/E) dP/ds is the contact stiffness per unit modulus of the "
+        "contact set at the mean gap s~0 (viscorough.linear_response); for a "
+        "small amplitude W~ = pi k~ (E''/E0) ds~^2. Cases at the base h_rms and "
+        "m2 (the other points are the same dimensionless problems).", "",
+        f"Across the {every['n']} cases: Pearson r = {_format(every['pearson'], 3)} "
+        f"(p = {_format(every['pearson_p'], 2)}), Spearman rho = "
+        f"{_format(every['spearman'], 3)} (p = {_format(every['spearman_p'], 2)}) "
+        "between W~_max and k~.", ""]
+    by_hurst = statistics["by_hurst"]
+    if by_hurst:
+        lines += ["| H | n | median k~ | median W~_max | Spearman rho within H |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {_format(value)} | {row['n']} | {_format(row['stiffness'])} | "
+                  f"{_format(row['work_max'])} | {_format(row['spearman'], 3)} |"
+                  for value, row in by_hurst.items()]
+        lines.append("")
+    if "low" in statistics:
+        low, high = statistics["low"], statistics["high"]
+        lines += [f"Ratios H = {_format(high)} / H = {_format(low)} of the medians: "
+                  f"W~_max {_format(statistics['work_ratio'], 3)}, k~ "
+                  f"{_format(statistics['stiffness_ratio'], 3)}.", "",
+                  _hurst_sentence(statistics), ""]
+    else:
+        lines += ["The study does not vary H: no comparison with the paper's claim "
+                  "that W~_max does not depend on H.", ""]
+    return lines
+
+
+def _trend(ratio: float) -> str:
+    return "falls" if ratio < 1 else "rises" if ratio > 1 else "stays level"
+
+
+def _hurst_sentence(statistics: dict) -> str:
+    """One sentence: the finding on H against the paper's claim (Fig. 6: W~_max
+    does not depend on H), every number from `statistics`
+    (:func:`stiffness_statistics`)."""
+    low, high = statistics["low"], statistics["high"]
+    by_hurst, test = statistics["by_hurst"], statistics["kruskal"]
+    work_low, work_high = by_hurst[low]["work_max"], by_hurst[high]["work_max"]
+    k_low, k_high = by_hurst[low]["stiffness"], by_hurst[high]["stiffness"]
+    work_ratio, k_ratio = statistics["work_ratio"], statistics["stiffness_ratio"]
+    every = statistics["all"]
+    significant = np.isfinite(test["pvalue"]) and test["pvalue"] < ALPHA
+    if significant:
+        finding = (f"against it, the median W~_max {_trend(work_ratio)} with H, from "
+                   f"{_format(work_low)} at H = {_format(low)} to {_format(work_high)}"
+                   f" at H = {_format(high)} (ratio {_format(work_ratio, 3)}; "
+                   f"Kruskal-Wallis p = {_format(test['pvalue'], 2)})")
+    else:
+        finding = (f"in agreement, the median W~_max goes from {_format(work_low)} at "
+                   f"H = {_format(low)} to {_format(work_high)} at H = {_format(high)}"
+                   f" (ratio {_format(work_ratio, 3)}), no significant difference "
+                   f"(Kruskal-Wallis p = {_format(test['pvalue'], 2)})")
+    in_step = significant and _trend(k_ratio) == _trend(work_ratio)
+    stiffness = (f"and the median k~ {_trend(k_ratio)} {'in step' if in_step else 'with H'}"
+                 f", from {_format(k_low)} to {_format(k_high)} (ratio "
+                 f"{_format(k_ratio, 3)})")
+    correlation = (f"with Spearman rho = {_format(every['spearman'], 3)} and Pearson "
+                   f"r = {_format(every['pearson'], 3)} between W~_max and k~ over "
+                   f"the {every['n']} cases")
+    return (f"The paper finds that W~_max does not depend on H; here, {finding}, "
+            f"{stiffness}, {correlation}.")
