@@ -295,8 +295,9 @@ def _reproduce_surface(args) -> int:
     from .demo import base_case_figures
     from .execution import run_study
     from .report import write_report
-    from .surface_study import (line_counterpart, side_by_side_section,
-                                similarity_check, surface_paper_study)
+    from .surface_study import (line_counterpart, resolution_check,
+                                side_by_side_section, similarity_check,
+                                surface_paper_study)
 
     if args.study:
         raise _UsageError("--surface runs its own study; leave out --study")
@@ -325,6 +326,9 @@ def _reproduce_surface(args) -> int:
     mark = time.perf_counter()
     extra = similarity_check(study)
     timing["similarities shown (4 cases afresh)"] = time.perf_counter() - mark
+    mark = time.perf_counter()
+    extra += resolution_check(study)
+    timing["grid's convergence shown (6 runs)"] = time.perf_counter() - mark
     extra += side_by_side_section(store, line_store, args.line_store)
     report = write_report(store, output, example_figures=example, timing=timing)
     with open(report, "a", encoding="utf-8") as handle:

@@ -31,7 +31,8 @@ import numpy as np
 from .study import (GridSpec, ProfileSpec, SearchSpec, SolverSpec, Study,
                     SurfaceSpec)
 
-__all__ = ["SURFACE_OMEGA", "surface_paper_study", "line_counterpart"]
+__all__ = ["SURFACE_OMEGA", "surface_paper_study", "line_counterpart", "similarity_check",
+           "resolution_check", "side_by_side_section"]
 
 # Fig. 5's axis on surfaces: 3 points per decade from 1 to 46.42 (the search's
 # bracket) and the paper's 6.8; the peak of the base case lies near 7 to 10.
@@ -207,3 +208,55 @@ def side_by_side_section(surface_store, line_store, paper_store=None) -> list:
               + (f", and with the paper's band it {verdicts[2]}" if len(verdicts) > 2
                  else "") + ".", ""]
     return lines
+
+
+def resolution_check(study: Study, omega: float = 6.8, realization: int = 0) -> list:
+    """The grid's convergence, shown in the report (Markdown lines): W~ at
+    `omega` for one realization at the smallest and largest H of the grid, on
+    the study's grid, with twice the points per shortest wavelength, and with
+    twice the scales (the README's resolution table says more)."""
+    from dataclasses import replace
+
+    from .dimensionless import dimensionless
+    from .laws import SinusoidalSeparation
+    from .simulate import simulate
+
+    surface = study.surface
+    if surface is None or surface.file is not None:
+        return []
+    material = study.material.build()
+    tau = study.material.tau
+    hursts = sorted(set(study.grid.hurst) | {surface.hurst})
+    hursts = [hursts[0], hursts[-1]] if len(hursts) > 1 else hursts
+    variants = (("study grid", surface.scales, surface.points_per_min_wavelength),
+                ("2x points per wavelength", surface.scales,
+                 2 * surface.points_per_min_wavelength),
+                ("2x scales", 2 * surface.scales, surface.points_per_min_wavelength))
+
+    def work(hurst: float, scales: int, points: int) -> float:
+        spec = replace(surface, hurst=hurst, scales=scales,
+                       points_per_min_wavelength=points)
+        geometry = study.replace(surface=spec, grid=type(study.grid)()).make_geometry(
+            0, realization)
+        law = SinusoidalSeparation.from_dimensionless(study.law.s0, study.law.ds, omega,
+                                                      geometry.h_rms, tau)
+        result = simulate(geometry, material, law, cycles=None, options=study.solver)
+        return float(dimensionless(result, h_rms=geometry.h_rms, tau=tau)
+                     .dissipated_work[-1])
+
+    lines = ["## The grid's convergence, shown", "",
+             f"W~ at Omega = {omega:g}, realization {realization}, on the study's "
+             "grid and on grids refined in each direction; relative change against "
+             "the study's grid. The points per wavelength converge; the band of "
+             "scales is part of the question (README, \"Surfaces: resolution\").", "",
+             "| H | grid | points | W~ | change |", "|---|---|---|---|---|"]
+    for hurst in hursts:
+        reference = None
+        for label, scales, points in variants:
+            value = work(hurst, scales, points)
+            reference = value if reference is None else reference
+            side = points * surface.rolloff * scales
+            lines.append(f"| {hurst:g} | {label} ({scales} scales, {points} per "
+                         f"wavelength) | {side}² | {value:.5g} | "
+                         f"{(value - reference) / reference:+.2%} |")
+    return lines + [""]

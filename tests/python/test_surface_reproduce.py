@@ -109,3 +109,20 @@ def test_surface_options_need_surface(capsys):
     assert "--surface" in capsys.readouterr().err
     assert main(["reproduce", "--surface", "--study", "x.toml"]) == 2
     assert "--study" in capsys.readouterr().err
+
+
+def test_the_grids_convergence_is_shown_from_fresh_runs(reproduced):
+    section = _section((reproduced / "report.md").read_text(), "The grid's convergence")
+    rows = re.findall(r"\| (0\.\d) \| ([^|]+) \| (\d+)² \| ([0-9.]+) \| ([-+0-9.]+)% \|",
+                      section)
+    assert [(h, int(side)) for h, _, side, _, _ in rows] == [
+        ("0.6", 64), ("0.6", 128), ("0.6", 128), ("0.9", 64), ("0.9", 128), ("0.9", 128)]
+    # The refined rows are fresh runs on other grids (not the study's again),
+    # and their changes are those of their W~ against the study grid's.
+    for first in (0, 3):
+        reference = float(rows[first][3])
+        assert float(rows[first][4]) == 0.0
+        for row in rows[first + 1:first + 3]:
+            assert float(row[3]) != reference
+            assert float(row[4]) == pytest.approx(
+                100 * (float(row[3]) - reference) / reference, abs=0.02)  # 5 digits
