@@ -408,17 +408,17 @@ def _check_cluster_memory(study: Study, client) -> None:
 Case = Tuple[int, int]
 
 
-def _serial(study: Study, cases: List[Case]) -> Iterator:
+def _serial(study: Study, cases: List[Case], function=None) -> Iterator:
     for point, realization in cases:
         # Looked up at each call, so that tests can wrap run_case in-process.
-        function = sys.modules[__name__].run_case
+        call = function or sys.modules[__name__].run_case
         try:
-            yield function(study, point, realization)
+            yield call(study, point, realization)
         except Exception as error:  # noqa: BLE001 - recorded, the study goes on
             yield CaseFailure(point, realization, f"{type(error).__name__}: {error}")
 
 
-def _pool(study: Study, cases: List[Case], workers: int) -> Iterator:
+def _pool(study: Study, cases: List[Case], workers: int, function=None) -> Iterator:
     # forkserver/spawn, not fork: the parent has threads (tqdm, zarr's event loop).
     if "forkserver" in multiprocessing.get_all_start_methods():
         context = multiprocessing.get_context("forkserver")
@@ -435,7 +435,7 @@ def _pool(study: Study, cases: List[Case], workers: int) -> Iterator:
     finished = False
     try:
         for case in cases:
-            futures[executor.submit(run_case, study, *case)] = case
+            futures[executor.submit(function or run_case, study, *case)] = case
         for future in as_completed(list(futures)):
             point, realization = futures.pop(future)
             try:
@@ -515,14 +515,15 @@ def _terminate_workers(executor: ProcessPoolExecutor) -> None:
             process.terminate()
 
 
-def _dask(study: Study, cases: List[Case], client) -> Iterator:
+def _dask(study: Study, cases: List[Case], client, function=None) -> Iterator:
     from dask.distributed import as_completed
 
     # One copy of the study on the cluster rather than one per task.
     [study_future] = client.scatter([study], broadcast=False)
     futures = {}
     for point, realization in cases:
-        future = client.submit(run_case, study_future, point, realization, pure=False,
+        future = client.submit(function or run_case, study_future, point, realization,
+                               pure=False,
                                key=f"viscorough-case-{point}-{realization}-"
                                    f"{os.getpid()}-{time.monotonic_ns()}")
         futures[future] = (point, realization)
@@ -553,7 +554,9 @@ class _Backend:
     it, for `count` cases to compute: check_memory(study, count) refuses
     (ExecutionError) a study too large before any case starts; where(count)
     names the place for the progress line; cases(study, cases) yields a
-    CaseResult or CaseFailure for each case as it finishes.
+    CaseResult or CaseFailure for each case as it finishes (cases(study,
+    cases, function): what `function(study, point, realization)` returns,
+    e.g. the screening's estimates).
     """
 
     def connected(self) -> ContextManager["_Backend"]:
@@ -577,8 +580,8 @@ class _InProcess(_Local):
     def where(self, count: int) -> str:
         return "this process"
 
-    def cases(self, study: Study, cases: List[Case]) -> Iterator:
-        return _serial(study, cases)
+    def cases(self, study: Study, cases: List[Case], function=None) -> Iterator:
+        return _serial(study, cases, function)
 
 
 @dataclass(frozen=True)
@@ -593,8 +596,8 @@ class _LocalPool(_Local):
     def where(self, count: int) -> str:
         return f"{self.processes(count)} local worker process(es)"
 
-    def cases(self, study: Study, cases: List[Case]) -> Iterator:
-        return _pool(study, cases, self.processes(len(cases)))
+    def cases(self, study: Study, cases: List[Case], function=None) -> Iterator:
+        return _pool(study, cases, self.processes(len(cases)), function)
 
 
 @dataclass(frozen=True)
@@ -622,8 +625,8 @@ class _DaskCluster(_Backend):
     def where(self, count: int) -> str:
         return f"Dask cluster {self.client.scheduler.address}"
 
-    def cases(self, study: Study, cases: List[Case]) -> Iterator:
-        return _dask(study, cases, self.client)
+    def cases(self, study: Study, cases: List[Case], function=None) -> Iterator:
+        return _dask(study, cases, self.client, function)
 
 
 def _backend(*, workers: Optional[int], scheduler: Optional[str], client,
@@ -761,9 +764,13 @@ def _copy(study: Study, source: CaseResult, point: int,
 def _run_pending(study: Study, results, backend: _Backend, *, progress: bool,
                  similarity: bool) -> None:
     """Copy or compute every case not yet done in the store `results`, each
-    stored as it comes; StudyFailures at the end if some failed."""
+    stored as it comes; StudyFailures at the end if some failed. A study with
+    [screen] first stores the cases it does not simulate as screened
+    (:func:`_screen`)."""
     from tqdm import tqdm
 
+    if study.screen is not None:
+        _screen(study, results, backend, progress=progress, similarity=similarity)
     pending = results.pending()
     if not pending:
         return
@@ -787,6 +794,73 @@ def _run_pending(study: Study, results, backend: _Backend, *, progress: bool,
         bar.close()
     if run.failures:
         raise StudyFailures(run.failures)
+
+
+def _screen(study: Study, results, backend: _Backend, *, progress: bool,
+            similarity: bool) -> None:
+    """The screening of a study with [screen] (:mod:`viscorough.screening`):
+    k~ of every case (stored k~ of done and screened cases, else one estimate
+    per similarity group, on `backend`), the cases kept by the rule, and the
+    pending cases not kept stored as screened. Run at every start, so that a
+    run cut short while screening finishes it; deterministic, so that a
+    resumed run keeps the same cases."""
+    from .screening import kept_cases, screen_case
+    from .store import STATUS_DONE, STATUS_SCREENED
+
+    status = results.status()
+    finished = (status == STATUS_DONE) | (status == STATUS_SCREENED)
+    stored = np.asarray(results.group["stiffness"][...], float)
+    keys = ({case: study.similarity_key(*case) for case in study.cases()}
+            if similarity else {})
+    stiffness, by_key = {}, {}
+    for case in study.cases():
+        if finished[case] and np.isfinite(stored[case]):
+            stiffness[case] = float(stored[case])
+            if keys.get(case) is not None:
+                by_key.setdefault(keys[case], stiffness[case])
+    to_estimate, members = [], {}
+    for case in study.cases():
+        if case in stiffness:
+            continue
+        key = keys.get(case)
+        if key is not None and key in by_key:
+            stiffness[case] = by_key[key]
+        elif key is not None and key in members:
+            members[key].append(case)
+        else:
+            to_estimate.append(case)
+            if key is not None:
+                members[key] = [case]
+    failed = 0
+    if to_estimate:
+        with backend.connected() as connected:
+            if progress:
+                print(f"{study.name}: screening, k~ of {len(to_estimate)} case(s) on "
+                      f"{connected.where(len(to_estimate))}", file=sys.stderr)
+            stream = connected.cases(study, to_estimate, screen_case)
+            try:
+                for outcome in stream:
+                    case = (outcome.point, outcome.realization)
+                    if isinstance(outcome, CaseFailure):
+                        failed += 1  # kept: simulated, where it fails again or not
+                        continue
+                    for member in members.get(keys.get(case), [case]):
+                        stiffness[member] = outcome.stiffness
+            finally:
+                stream.close()
+    kept = kept_cases(study, stiffness, keys if similarity else None)
+    screened = 0
+    for case in study.cases():
+        if case not in kept and not finished[case]:
+            results.write_screened(*case, stiffness[case])
+            screened += 1
+    if progress:
+        total_screened = int(np.sum(results.status() == STATUS_SCREENED))
+        note = f"; {failed} estimate(s) failed, those cases kept" if failed else ""
+        print(f"{study.name}: screening keeps {len(kept)} of {len(study.cases())} "
+              f"cases (keep = {study.screen.keep:g}, rank = {study.screen.rank}); "
+              f"{total_screened} stored as screened, {screened} of them now{note}",
+              file=sys.stderr)
 
 
 @dataclass

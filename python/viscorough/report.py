@@ -23,6 +23,13 @@ correlations between them (scipy.stats), the per-H medians of both with the
 ratios of the largest H's to the smallest H's, and one sentence that sets
 these against the paper's claim that W~_max does not depend on H. Every
 number is computed from the store.
+
+Screening. For a study with [screen] (:mod:`viscorough.screening`) the
+report says how many cases were screened out (stored with k~ only, never
+counted as results: every statistic above is over the simulated cases, the
+largest estimates), and the error of the estimate on the simulated cases:
+W~_max,est / W~_max (median, min, max). Without [screen] the same ratio is
+given in the k~ section, where k~ is stored.
 """
 
 from __future__ import annotations
@@ -34,10 +41,11 @@ from typing import Dict, Optional, Sequence
 import numpy as np
 import xarray as xr
 
-from .store import STATUS_DONE, STATUS_FAILED, open_results, parameter_groups, study_of
+from .store import (STATUS_DONE, STATUS_FAILED, STATUS_SCREENED, open_results,
+                    parameter_groups, study_of)
 
 __all__ = ["kruskal_wallis", "summary_table", "write_report", "store_figures",
-           "stiffness_statistics", "ALPHA"]
+           "stiffness_statistics", "estimate_error", "ALPHA"]
 
 ALPHA = 0.05
 _NAMES = {"h_rms": "h_rms", "m2": "m2", "hurst": "H"}
@@ -262,6 +270,9 @@ def write_report(results, directory, example_figures: Optional[Dict[str, Path]] 
     status = ds["status"].values
     n_done = int(np.sum(status == STATUS_DONE))
     n_failed = int(np.sum(status == STATUS_FAILED))
+    n_screened = int(np.sum(status == STATUS_SCREENED))
+    screened_text = (f", {n_screened} screened out by the linear-response estimate "
+                     "(not simulated)" if n_screened else "")
     lines = [f"# viscorough report: {study.name}", ""]
     if study.description:
         lines += [study.description, ""]
@@ -269,7 +280,8 @@ def write_report(results, directory, example_figures: Optional[Dict[str, Path]] 
         f"* viscorough {ds.attrs.get('viscorough_version')}, store created "
         f"{ds.attrs.get('created')}, study fingerprint "
         f"`{ds.attrs.get('study_fingerprint', '')[:16]}`",
-        f"* cases done: {n_done} of {status.size} ({n_failed} failed); "
+        f"* cases done: {n_done} of {status.size} ({n_failed} failed"
+        f"{screened_text}); "
         f"{ds.sizes['point']} parameter points x {ds.sizes['realization']} "
         "realizations",
         f"* seed rule: {ds.attrs.get('seed_rule')}",
@@ -321,7 +333,9 @@ def write_report(results, directory, example_figures: Optional[Dict[str, Path]] 
     else:
         table = summary_table(ds["work_max"].where(ds["status"] == 1).values)
         lines += ["## W~_max", "", _table_header(), _table_row("all", table), ""]
-    lines += _stiffness_section(ds)
+    if study.screen is not None:
+        lines += _screening_section(ds, study)
+    lines += _stiffness_section(ds, with_estimate=study.screen is None)
     lines += list(extra_sections or [])
 
     path = directory / "report.md"
@@ -404,9 +418,60 @@ def _statistics_section(ds: xr.Dataset, study) -> list:
     return lines + detail
 
 
-def _stiffness_section(ds: xr.Dataset) -> list:
+def estimate_error(results) -> Optional[Dict[str, float]]:
+    """W~_max,est / W~_max over the simulated cases with k~ and W~_max
+    (:func:`viscorough.screening.estimated_work_max`): {"n", "median", "min",
+    "max", "peak_omega" (the Omega of max E'')}; None without such cases."""
+    from .screening import estimated_work_max, loss_peak
+
+    ds = results if isinstance(results, xr.Dataset) else open_results(results)
+    if "stiffness" not in ds:
+        return None
+    study = study_of(ds)
+    done = ds["status"].values == STATUS_DONE
+    stiffness, work_max = ds["stiffness"].values[done], ds["work_max"].values[done]
+    kept = np.isfinite(stiffness) & np.isfinite(work_max) & (work_max > 0)
+    if not np.any(kept):
+        return None
+    ratio = estimated_work_max(study, stiffness[kept]) / work_max[kept]
+    return {"n": int(ratio.size), "median": float(np.median(ratio)),
+            "min": float(ratio.min()), "max": float(ratio.max()),
+            "peak_omega": loss_peak(study)[1]}
+
+
+def _estimate_line(ds: xr.Dataset) -> list:
+    error = estimate_error(ds)
+    if error is None:
+        return []
+    return [f"The linear-response estimate W~_max,est = pi k~ ds~^2 max(E''/E0) (E'' "
+            f"largest at Omega = {_format(error['peak_omega'])}) over the simulated "
+            f"W~_max, on {error['n']} cases: median {_format(error['median'])}, min "
+            f"{_format(error['min'])}, max {_format(error['max'])} (above 1 where "
+            "the contact edges move over the cycle).", ""]
+
+
+def _screening_section(ds: xr.Dataset, study) -> list:
+    """The screening's counts and the estimate's error (module docstring)."""
+    status = ds["status"].values
+    screened = int(np.sum(status == STATUS_SCREENED))
+    screen = study.screen
+    rule = (f"the {_format(screen.keep)} of the distinct problems with the largest "
+            "estimate (similar cases together)" if screen.rank == "study" else
+            f"the {_format(screen.keep)} of each parameter point's realizations with "
+            "the largest estimate")
+    return ["## Screening by the linear-response estimate", "",
+            f"Every case was ranked by W~_max,est = pi k~ ds~^2 max(E''/E0) before "
+            f"any simulation, and only {rule} simulated: {screened} of {status.size} "
+            f"cases were screened out (stored with k~ only), "
+            f"{int(np.sum(status == STATUS_DONE))} simulated. The W~_max statistics "
+            "and figures of this report are over the simulated cases only, a "
+            "selection by the estimate, not a random sample.", ""] + _estimate_line(ds)
+
+
+def _stiffness_section(ds: xr.Dataset, with_estimate: bool = True) -> list:
     """The report's lines on k~ (module docstring): nothing to compute without
-    k~ (a store of format 2, or no finished case), then a line that says so."""
+    k~ (a store of format 2, or no finished case), then a line that says so.
+    with_estimate: with the line on W~_max,est / W~_max."""
     title = ["## W~_max and the contact stiffness k~", ""]
     statistics = stiffness_statistics(ds)
     if statistics is None:
@@ -426,6 +491,8 @@ def _stiffness_section(ds: xr.Dataset) -> list:
         f"(p = {_format(every['pearson_p'], 2)}), Spearman rho = "
         f"{_format(every['spearman'], 3)} (p = {_format(every['spearman_p'], 2)}) "
         "between W~_max and k~.", ""]
+    if with_estimate:
+        lines += _estimate_line(ds)
     by_hurst = statistics["by_hurst"]
     if by_hurst:
         lines += ["| H | n | median k~ | median W~_max | Spearman rho within H |",

@@ -57,7 +57,7 @@ from .store_integrity import (_check_values, _checksummed, _consolidated, _damag
                               _format_note, _identity, _Layout, _listed, _read_arrays)
 from .store_layout import STORE_FORMAT  # noqa: F401 - viscorough.store.STORE_FORMAT
 from .store_layout import (_CASE_DTYPES, _CASE_FIELDS, _FORMAT_2, STATUS_DONE,
-                           _case_dtypes,
+                           STATUS_SCREENED, _case_dtypes,
                            STATUS_FAILED, STATUS_PENDING, _case_checksum, _chunks,
                            _coordinates, _empty_dataset)
 from .store_lock import (_LOCK, _delete_store, _FileLock, _LostCreationRace,
@@ -78,6 +78,7 @@ __all__ = [
     "STATUS_PENDING",
     "STATUS_DONE",
     "STATUS_FAILED",
+    "STATUS_SCREENED",
 ]
 
 
@@ -98,6 +99,9 @@ def _changes(old: dict, new: dict, prefix: str = "") -> list:
 
 # ----------------------------------------------------------------------------
 # The store of a run
+
+# The statuses whose cases are checked on every read, and not run again.
+_CHECKED = (STATUS_DONE, STATUS_SCREENED)
 
 
 class ResultStore:
@@ -229,7 +233,7 @@ class ResultStore:
             raise StoreDamagedError(f"{self.path} is damaged:\n{_listed(damage)}")
         status = stored.copy()
         for item in damage:
-            if item.case is not None and status[item.case] == STATUS_DONE:
+            if item.case is not None and status[item.case] in _CHECKED:
                 status[item.case] = STATUS_PENDING
         return status, damage, stored, attrs
 
@@ -253,7 +257,7 @@ class ResultStore:
         # A case seen done, or whose status cannot be read: set back to pending
         # in the store too, so that no reader takes it for a result meanwhile.
         recomputed = [item for item in damage if item.case is not None and (
-            stored[item.case] == STATUS_DONE or item.file.startswith("status/"))]
+            stored[item.case] in _CHECKED or item.file.startswith("status/"))]
         for case in sorted({item.case for item in recomputed}):
             group["status"][case] = STATUS_PENDING
         self._status = status
@@ -288,9 +292,10 @@ class ResultStore:
         return self._inspect()[0]
 
     def pending(self) -> list:
-        """(point, realization) of the cases not finished, in the study's order."""
+        """(point, realization) of the cases not finished (neither done nor
+        screened), in the study's order."""
         status = self.status()
-        return [(p, r) for p, r in self.study.cases() if status[p, r] != STATUS_DONE]
+        return [(p, r) for p, r in self.study.cases() if status[p, r] not in _CHECKED]
 
     def _stored_values(self, case) -> Dict[str, np.ndarray]:
         """A CaseResult as the values its variables store, in their dtypes (those
@@ -348,6 +353,34 @@ class ResultStore:
             value = group[name][p, r].item()  # a Python int or float
             case[name] = bool(value) if name in flags else value
         return case
+
+    def write_screened(self, point: int, realization: int, stiffness: float) -> None:
+        """Store a case the screening does not simulate (:mod:`viscorough.
+        screening`): its k~, every other variable its fill value (so that no
+        earlier data of the case remain), the checksums, and the status
+        STATUS_SCREENED last."""
+        if self._variables is None:
+            self._layout()
+        if "stiffness" not in self._variables:
+            raise StoreMismatchError(f"{self.path} (store format < 3) cannot hold "
+                                     "screened cases: it has no stiffness")
+        group, p, r = self.group, int(point), int(realization)
+        values = {}
+        for name in self._variables:
+            shape = group[name].shape[2:]
+            fill = np.nan if _CASE_DTYPES[name] == "f8" else 0
+            values[name] = np.full(shape, fill, _CASE_DTYPES[name])
+        values["stiffness"] = np.asarray(float(stiffness), "f8")
+        for name, value in values.items():
+            group[name][p, r, ...] = value
+        if self._fingerprint is None:
+            self._fingerprint = self.study.fingerprint()
+        group["checksum"][p, r, :] = [
+            _case_checksum(self._fingerprint, name, p, r, values[name])
+            for name in self._variables]
+        group["status"][p, r] = STATUS_SCREENED
+        if self._status is not None:
+            self._status[p, r] = STATUS_SCREENED
 
     def write_failure(self, point: int, realization: int) -> None:
         self.group["status"][point, realization] = STATUS_FAILED

@@ -24,8 +24,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .store_errors import StoreDamagedError, StoreMismatchError
-from .store_layout import (_FINITE, _FINITE_SEARCHED, STATUS_DONE, STORE_FORMAT,
-                           _case_checksum, _coordinate_sha256)
+from .store_layout import (_FINITE, _FINITE_SEARCHED, STATUS_DONE, STATUS_SCREENED,
+                           STORE_FORMAT, _case_checksum, _coordinate_sha256)
 
 __all__: List[str] = []
 
@@ -119,8 +119,11 @@ def _check_values(values: Dict[str, np.ndarray], layout: _Layout,
     finished cases that fail :func:`_case_damage`."""
     damage = _coordinate_damage(values, layout)
     if "status" in values:
-        for point, realization in zip(*np.nonzero(values["status"] == STATUS_DONE)):
-            damage += _case_damage(values, layout, attrs, int(point), int(realization))
+        for status in (STATUS_DONE, STATUS_SCREENED):
+            for point, realization in zip(*np.nonzero(values["status"] == status)):
+                damage += _case_damage(values, layout, attrs, int(point),
+                                       int(realization),
+                                       screened=status == STATUS_SCREENED)
     return damage
 
 
@@ -147,9 +150,10 @@ def _coordinate_damage(values: Dict[str, np.ndarray], layout: _Layout) -> List[_
 
 
 def _case_damage(values: Dict[str, np.ndarray], layout: _Layout, attrs: dict,
-                 point: int, realization: int) -> List[_Damage]:
+                 point: int, realization: int, screened: bool = False) -> List[_Damage]:
     """What is wrong with a finished case: a variable whose checksum differs,
-    or a result that must be a number and is not (whatever its checksum)."""
+    or a result that must be a number and is not (whatever its checksum). A
+    screened case has only its k~ to be a number."""
     found = {}  # file -> reason, one per file
     checksum = values.get("checksum")
     if checksum is not None:
@@ -165,7 +169,7 @@ def _case_damage(values: Dict[str, np.ndarray], layout: _Layout, attrs: dict,
             found[layout.case_file(name, point, realization)] = \
                 "does not match its checksum (changed after it was written)"
     searched = _FINITE_SEARCHED if attrs.get("input_search_enabled", 1) else ()
-    for name in _FINITE + searched + ("cycles",):
+    for name in ("stiffness",) if screened else _FINITE + searched + ("cycles",):
         if name not in values:
             continue  # the whole array is gone: named by _read_arrays
         value = values[name][point, realization]

@@ -24,7 +24,8 @@ cpu_time           point, realization                 CPU seconds of the worker
 wavelength         point, realization                 period lambda (m)
 stiffness          point, realization                 k~ = -(1/E) dP/ds at s0 (**)
 checksum           point, realization, case_variable  see "Checksums"
-status             point, realization                 0 pending, 1 done, -1 failed
+status             point, realization                 0 pending, 1 done, -1 failed,
+                                                      2 screened (***)
 =================  =================================  ==========================
 
 (*) On a surface (a [surface] study), W~ = w lambda/(E0 h_rms^2), w = W/(Lx Ly),
@@ -35,6 +36,10 @@ wavelength is Lx.
 mean gap, :func:`viscorough.linear_response` (dimensionless; on a surface per
 cell per unit lambda): the small-amplitude estimate W~ = pi k~ (E''/E0) ds~^2
 (issue 16).
+
+(***) A study with a [screen] section (:mod:`viscorough.screening`) stores the
+cases it does not simulate as screened: their k~ (``stiffness``) and
+checksums, every other variable its fill value; they are never results.
 
 Store formats. 1: no checksums, no store_id. 2: per-case checksums. 3 (this
 version): the case variable ``stiffness`` added (and checksummed). Stores of
@@ -77,12 +82,13 @@ import zarr
 
 from .study import SEED_RULE, Study
 
-__all__ = ["STATUS_DONE", "STATUS_FAILED", "STATUS_PENDING", "STORE_FORMAT"]
+__all__ = ["STATUS_DONE", "STATUS_FAILED", "STATUS_PENDING", "STATUS_SCREENED",
+           "STORE_FORMAT"]
 
 STORE_FORMAT = 3  # 1: no checksums, no store_id; 2: no stiffness (module docstring)
 # zarr-python 3 writes both formats and needs to be told; 2 writes only format 2.
 _FORMAT_2 = {"zarr_format": 2} if int(zarr.__version__.split(".")[0]) >= 3 else {}
-STATUS_PENDING, STATUS_DONE, STATUS_FAILED = 0, 1, -1
+STATUS_PENDING, STATUS_DONE, STATUS_FAILED, STATUS_SCREENED = 0, 1, -1, 2
 
 _CASE_FIELDS = {
     # name: (dtype, attrs)
@@ -194,8 +200,8 @@ def _empty_dataset(study: Study, store_id: str,
                         np.full((n_points, n_real, n_eval), np.nan),
                         {"long_name": "W~ of each evaluation", "units": "1"}),
         "status": (case_dims, np.zeros((n_points, n_real), "i1"),
-                   {"long_name": "case status", "flag_values": [0, 1, -1],
-                    "flag_meanings": "pending done failed", "units": "1"}),
+                   {"long_name": "case status", "flag_values": [0, 1, -1, 2],
+                    "flag_meanings": "pending done failed screened", "units": "1"}),
     }
     for name, (dtype, attrs) in _CASE_FIELDS.items():
         if name not in dtypes:

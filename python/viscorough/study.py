@@ -50,11 +50,11 @@ from .grid import Geometry
 from .options import Options
 from .search import coarse_grid, find_peak
 from .simulate import _over_paper_limit, _paper_step_limit
-from .study_file import (GEOMETRY_CHOICE, GEOMETRY_SECTIONS, SECTIONS, read_study,
-                         write_study)
+from .study_file import (GEOMETRY_CHOICE, GEOMETRY_SECTIONS, OPTIONAL_SECTIONS,
+                         SECTIONS, read_study, write_study)
 from .study_sections import (GridSpec, LawSpec, MaterialSpec, Point, ProfileSpec,
-                             SearchSpec, SolverSpec, StudyError, SurfaceSpec,
-                             keys_of)
+                             ScreenSpec, SearchSpec, SolverSpec, StudyError,
+                             SurfaceSpec, keys_of)
 
 from . import study_sections as _sections
 
@@ -96,7 +96,9 @@ class Study:
     [surface]) and [law] (:meth:`from_toml`). profile or surface: exactly one,
     the line profile or the areal surface (:attr:`geometry` is the one given).
     solver: a :class:`SolverSpec`, or a :class:`viscorough.Options` (taken key
-    by key, its defaults included).
+    by key, its defaults included). screen: a :class:`ScreenSpec` to rank the
+    cases by the linear-response estimate and simulate only those kept
+    (:mod:`viscorough.screening`); None (the default): every case is simulated.
     """
 
     profile: Optional[ProfileSpec] = None
@@ -109,6 +111,7 @@ class Study:
     grid: GridSpec = field(default_factory=GridSpec)
     search: SearchSpec = field(default_factory=SearchSpec)
     solver: SolverSpec = field(default_factory=SolverSpec)
+    screen: Optional[ScreenSpec] = None
     name: str = "study"
     description: str = ""
 
@@ -119,7 +122,7 @@ class Study:
         for name, kind in SECTIONS.items():
             value = getattr(self, name)
             if not isinstance(value, kind) and not (
-                    name in GEOMETRY_SECTIONS and value is None):
+                    name in OPTIONAL_SECTIONS and value is None):
                 raise StudyError(f"must be a {kind.__name__}", name)
         given = [name for name in GEOMETRY_SECTIONS if getattr(self, name) is not None]
         if len(given) > 1:
@@ -301,6 +304,9 @@ class Study:
             "grid": section(self.grid, "grid"),
             "search": section(self.search, "search"),
             "solver": section(self.solver, "solver"),
+            # Only when given: a study without it keeps its fingerprint.
+            **({} if self.screen is None else
+               {"screen": section(self.screen, "screen")}),
         }
 
     def canonical(self) -> Dict[str, Any]:

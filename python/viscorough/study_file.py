@@ -24,11 +24,12 @@ else:  # pragma: no cover - Python < 3.11
     import tomli as tomllib
 
 from . import checks
-from .study_sections import (GridSpec, LawSpec, MaterialSpec, ProfileSpec, SearchSpec,
-                             SolverSpec, StudyError, SurfaceSpec, keys_of)
+from .study_sections import (GridSpec, LawSpec, MaterialSpec, ProfileSpec,
+                             ScreenSpec, SearchSpec, SolverSpec, StudyError,
+                             SurfaceSpec, keys_of)
 
 __all__ = ["read_study", "write_study", "SECTIONS", "GEOMETRY_SECTIONS",
-           "GEOMETRY_CHOICE"]
+           "OPTIONAL_SECTIONS", "GEOMETRY_CHOICE"]
 
 # The sections in file order, and what builds each.
 SECTIONS = {
@@ -39,9 +40,12 @@ SECTIONS = {
     "grid": GridSpec,
     "search": SearchSpec,
     "solver": SolverSpec,
+    "screen": ScreenSpec,
 }
 # The rough geometry: a study has exactly one of these sections.
 GEOMETRY_SECTIONS = ("profile", "surface")
+# Sections that a study has only when its file gives them (None otherwise).
+OPTIONAL_SECTIONS = GEOMETRY_SECTIONS + ("screen",)
 GEOMETRY_CHOICE = ("the [profile] section (a line profile on a half-plane: h_rms, "
                    "m2 and hurst, or a profile file) or the [surface] section (an "
                    "areal surface on a half-space: h_rms, m2 and hurst, or a surface "
@@ -86,8 +90,8 @@ def write_study(data: Dict) -> str:
     for key in _LABELS:
         lines.append(f"{key} = {_toml_value(data[key])}")
     for name in ("material", *GEOMETRY_SECTIONS, "law", "frequencies", "grid",
-                 "search", "solver"):
-        if name not in data:  # the geometry section not given
+                 "search", "solver", "screen"):
+        if name not in data:  # a geometry section or [screen] not given
             continue
         lines.append("")
         lines.append(f"[{name}]")
@@ -113,7 +117,7 @@ def _arguments(data: dict, base_dir) -> dict:
     for name, kind in SECTIONS.items():
         if name == GEOMETRY_SECTIONS[0]:
             _check_geometry_sections(data)
-        if name in GEOMETRY_SECTIONS and name not in data:
+        if name in OPTIONAL_SECTIONS and name not in data:
             continue
         if name in _REQUIRED_SECTIONS and name not in data:
             raise StudyError(f"missing: the [{name}] section "

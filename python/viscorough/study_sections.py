@@ -37,10 +37,12 @@ __all__ = [
     "GridSpec",
     "SearchSpec",
     "SolverSpec",
+    "ScreenSpec",
     "Point",
 ]
 
 _GRID_MODES = ("one-at-a-time", "product")
+SCREEN_RANKS = ("study", "point")
 # Defaults that a section shares with the function it feeds: read from there.
 _GENERATOR, _SURFACE_GENERATOR = (
     {name: parameter.default for name, parameter
@@ -456,6 +458,38 @@ class SolverSpec(Options):
     def __post_init__(self):
         with keys_of("solver"):
             super().__post_init__()
+
+
+@dataclass(frozen=True)
+class ScreenSpec:
+    """The optional [screen] section: rank the cases by the linear-response
+    estimate of W~_max before simulating, and simulate only those that matter
+    (:mod:`viscorough.screening`; issue 16).
+
+    The estimate is W~_max,est = pi k~ max_Omega (E''/E0) ds~^2, with k~ the
+    case's contact stiffness at s~0 (one elastic solve, milliseconds to
+    seconds against a sweep's minutes). keep: the fraction in (0, 1] of what
+    is ranked that is simulated, the largest estimates first; the others are
+    stored as screened (k~ only, never as results). rank = "study": the
+    distinct problems of the whole study are ranked (a problem's similar cases
+    are simulated or screened together, copies costing nothing), and
+    ceil(keep x problems) are kept; "point": each parameter point's cases are
+    ranked on their own, and ceil(keep x realizations) kept at each point, so
+    that every point keeps simulated cases (its statistics are then those of
+    its largest estimates).
+    """
+
+    keep: float = 0.25
+    rank: str = "study"
+
+    def __post_init__(self):
+        with keys_of("screen"):
+            keep = checks.number("keep", self.keep, "in (0, 1]")
+            if not (0 < keep <= 1):
+                raise StudyError(f"must lie in (0, 1] (the fraction of cases "
+                                 f"simulated), got {keep}", "screen.keep")
+            _set(self, "keep", keep)
+            checks.choice("rank", self.rank, SCREEN_RANKS)
 
 
 @dataclass(frozen=True)
