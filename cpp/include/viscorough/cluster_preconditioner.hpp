@@ -39,9 +39,10 @@ struct Cluster {
 /// ordered by their first run. On a line each cluster is one run (a patch).
 std::vector<Cluster> find_clusters(const std::vector<char>& mask, const Grid& grid);
 
-/// @brief Two-level additive Schwarz preconditioner for c [G]_FF on a free set
-/// F made of contact clusters:
-///   M r = sum_a R_a' K_aa^-1 R_a r  +  Z E^-1 Z' r,   E = Z' K Z,
+/// @brief Two-level balanced Schwarz preconditioner for K = c [G]_FF on a free
+/// set F made of contact clusters:
+///   M = Q + (I - Q K) M_loc (I - K Q),  M_loc = sum_a R_a' K_aa^-1 R_a,
+///   Q = Z E^-1 Z',  E = Z' K Z,
 /// exact dense (Cholesky) solves on each cluster up to `max_local_size`
 /// elements, the FFT inverse kernel |q| / (2 (1 - nu^2) c) on larger clusters
 /// (Vollebregt, J. Comput. Phys. 2014, doi:10.1016/j.jcp.2014.01.028), and a
@@ -71,6 +72,7 @@ class ClusterPreconditioner {
   // weakly; the iterations are spent on face changes instead (half of them
   // are expansion steps). So a surface takes the FFT inverse kernel on the
   // whole free set by default, and the levels stay available by argument.
+  // (Measured with the additive two-level form, before the balanced one.)
   static constexpr Eigen::Index kSurfaceMaxLocalSize = 0;
   static constexpr std::size_t kSurfaceMaxCoarseSize = 0;
 
@@ -106,6 +108,14 @@ class ClusterPreconditioner {
     fft,            ///< too large: the FFT inverse kernel
   };
   void factor_clusters();
+  /// out = M_loc in: the local solves alone (zero outside the clusters).
+  void apply_local(const Vector& in, Vector& out);
+  /// levels = E^-1 Z' in (the coarse solve).
+  void coarse_levels(const Vector& in, Vector& levels);
+  /// field = Z levels (zero outside the clusters); out += Z levels.
+  void spread_levels(const Vector& levels, Vector& field);
+  void add_levels(const Vector& levels, Vector& out) const;
+  Vector levels_, level_field_, coarse_response_, balanced_in_;
   void update_coarse_space(bool same_compliance);
   /// Element indices of a cluster, in its local numbering.
   IndexList indices(const Cluster& cluster) const;
