@@ -260,24 +260,12 @@ void ClusterPreconditioner::update_coarse_space(bool same_compliance) {
   // O(clusters^2) assembly and O(clusters^3) factorisation would outweigh the
   // iterations saved: no coarse space then.
   const Eigen::Index count = static_cast<Eigen::Index>(clusters_.size());
-  // Where the clusters only moved their edges by a few points since the
-  // coarse matrix was factored, keep that factor: E_old is still symmetric
-  // positive definite, so M stays a valid preconditioner, and refactoring it
-  // (count^3/3) at every face change cost more than the iterations it saves.
-  if (coarse_ok_ && same_compliance && factored_clusters_.size() == clusters_.size()) {
-    bool close = true;
-    for (std::size_t a = 0; a < clusters_.size() && close; ++a) {
-      const Run& now = clusters_[a].runs.front();
-      const Run& then = factored_clusters_[a].runs.front();
-      // An eighth of the cluster (at least 2 points): a small move next to the
-      // cluster's own size, so E_old stays close to E. Keeping the factor under
-      // this rule took a steady 1D step at N = 4096 from 0.258 to 0.238 ms.
-      const Eigen::Index slack = std::max<Eigen::Index>(2, factored_clusters_[a].size / 8);
-      close = std::abs(now.row - then.row) <= 1 && std::abs(now.start - then.start) <= slack &&
-              std::abs(clusters_[a].size - factored_clusters_[a].size) <= slack;
-    }
-    if (close) return;
-  }
+  // The coarse matrix is refactored at every change of the clusters: the
+  // balanced form needs E = Z' K Z of the current clusters (Q K is then a
+  // projection). Keeping an older factor while the clusters moved by an eighth
+  // of their size, as the additive form did, took the first cycle of the base
+  // case from 7.3 to 8.9 iterations per step (N = 4096; N = 16384: 8.5 to
+  // 11.4, 376 to 435 ms) and the steady step from 115 to 129 us.
   coarse_ok_ = false;
   if (count == 0 || static_cast<std::size_t>(count) > max_coarse_size_) {
     coarse_matrix_.resize(0, 0);
