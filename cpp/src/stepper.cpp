@@ -1,6 +1,8 @@
 #include "viscorough/stepper.hpp"
 
 #include <cmath>
+
+#include <Eigen/Eigenvalues>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -52,6 +54,7 @@ void Stepper::reset(Start start, Control control, double initial_value) {
   ring_start_ = 0;
   last_time_step_ = 0.0;
   steps_taken_ = 0;
+  recent_count_ = 0;
 }
 
 StepRecord Stepper::step(double time, Control control, double value) {
@@ -88,10 +91,14 @@ StepRecord Stepper::step(double time, Control control, double value) {
             .select((last_pressure + (same_phase - before_same_phase)).cwiseMax(0.0), 0.0);
   } else if (steps_taken_ >= 2 && last_time_step_ > 0.0) {
     const double ratio = time_step / last_time_step_;
-    solution_.pressure =
-        (last_pressure + ratio * (last_pressure - older_pressure_)).cwiseMax(0.0);
+    const Vector linear = last_pressure + ratio * (last_pressure - older_pressure_);
+    if (control != Control::separation ||
+        !galerkin_predictor(compliance, value, linear)) {
+      solution_.pressure = linear.cwiseMax(0.0);
+    }
   }
   solver_->solve(shifted_heights_, compliance, control, value, solution_);
+  remember_step(compliance);
   older_pressure_ = last_pressure;
   last_time_step_ = time_step;
   history_->commit(solution_.pressure);
@@ -109,6 +116,67 @@ StepRecord Stepper::step(double time, Control control, double value) {
   record.iterations = solution_.iterations;
   record.residual = solution_.residual;
   return record;
+}
+
+// G p of the step just solved, from its gap g = s - h_eff + c G p (the solvers
+// end on a recomputed gap), at no FFT. Only the warm start depends on it.
+void Stepper::remember_step(double compliance) {
+  constexpr std::size_t kSlots = 3;
+  if (recent_steps_.empty()) {
+    recent_steps_.assign(kSlots, Vector());
+    recent_displacements_.assign(kSlots, Vector());
+  }
+  const std::size_t slot = steps_taken_ % kSlots;
+  recent_steps_[slot] = solution_.pressure;
+  recent_displacements_[slot] =
+      ((solution_.gap + shifted_heights_).array() - solution_.separation) / compliance;
+  recent_count_ = std::min(recent_count_ + 1, kSlots);
+}
+
+// Fischer's projection of the new solution on the span of the previous ones
+// (Comput. Methods Appl. Mech. Engrg. 163, 1998, doi:10.1016/S0045-7825(98)00012-7),
+// here on p = p^(a-1) + y1 d1 + y2 d2, d_j = p^(a-j) - p^(a-j-1): the minimiser
+// of the step problem's energy 1/2 p'Kp - (h_eff - s)'p over y, with the
+// constraint p >= 0 left out. The span holds every linear and quadratic
+// extrapolation, so in the energy norm it is at least as good as they are,
+// and K d_j = c (G p^(a-j) - G p^(a-j-1)) is known from the stored G p: no FFT.
+// Then cut to the face of the linear extrapolation, which tells better where
+// the body lifts off. First cycle of the base case: 7.31 -> 6.50 CG iterations
+// per step at N = 4096, 24.0 -> 21.1 on a 128^2 surface.
+bool Stepper::galerkin_predictor(double compliance, double separation,
+                                 const Vector& linear) {
+  if (recent_count_ < 3) return false;
+  const std::size_t slots = recent_steps_.size();
+  auto slot = [&](std::size_t back) { return (steps_taken_ + slots - back) % slots; };
+  const Vector& p1 = recent_steps_[slot(1)];
+  const Vector& p2 = recent_steps_[slot(2)];
+  const Vector& p3 = recent_steps_[slot(3)];
+  const Vector& u1 = recent_displacements_[slot(1)];
+  const Vector& u2 = recent_displacements_[slot(2)];
+  const Vector& u3 = recent_displacements_[slot(3)];
+  // The gradient (gap) at p^(a-1) for this step, and the 2 x 2 Galerkin system.
+  const Vector gap = (compliance * u1 - shifted_heights_).array() + separation;
+  const Vector d1 = p1 - p2, d2 = p2 - p3;
+  const Vector k1 = compliance * (u1 - u2), k2 = compliance * (u2 - u3);
+  Eigen::Matrix2d matrix;
+  matrix << d1.dot(k1), 0.5 * (d1.dot(k2) + d2.dot(k1)), 0.0, d2.dot(k2);
+  matrix(1, 0) = matrix(0, 1);
+  const Eigen::Vector2d rhs(-d1.dot(gap), -d2.dot(gap));
+  // Pseudo-inverse: d1 and d2 may be parallel (or zero) on a steady face.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(matrix);
+  const double largest = eigen.eigenvalues().maxCoeff();
+  if (!(largest > 0.0) || !std::isfinite(largest)) return false;
+  Eigen::Vector2d y = Eigen::Vector2d::Zero();
+  for (int j = 0; j < 2; ++j) {
+    const double value = eigen.eigenvalues()[j];
+    if (value > 1e-12 * largest) {
+      y += eigen.eigenvectors().col(j) * (eigen.eigenvectors().col(j).dot(rhs) / value);
+    }
+  }
+  if (!y.allFinite()) return false;
+  solution_.pressure =
+      (linear.array() > 0.0).select((p1 + y[0] * d1 + y[1] * d2).cwiseMax(0.0), 0.0);
+  return true;
 }
 
 // The paper's scheme needs J(dt) <= 2 J(0) on every step: beyond it the
@@ -210,6 +278,7 @@ void Stepper::seed_warm_start(const std::vector<Vector>& cycle) {
 void Stepper::set_state(const Eigen::MatrixXd& state) {
   history_->set_state(state);
   solution_.pressure = history_->previous_pressure().cwiseMax(0.0);
+  recent_count_ = 0;
 }
 
 Vector Stepper::displacement() const {

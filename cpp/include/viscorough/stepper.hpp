@@ -114,6 +114,16 @@ class Stepper {
   std::unique_ptr<ContactSolver> solver_;
   ContactSolution solution_;
   Vector known_part_, shifted_heights_, creep_pressure_, older_pressure_;
+  // The Galerkin predictor of the extrapolated warm start: the last three
+  // pressures p^(a-1), p^(a-2), p^(a-3) and their displacements G p (slot k
+  // mod 3), valid for the last `recent_count_` steps.
+  std::vector<Vector> recent_steps_, recent_displacements_;
+  std::size_t recent_count_ = 0;
+  /// solution_.pressure = the best warm start in p^(a-1) + span of the last two
+  /// increments (the energy of the step problem minimised there), cut to the
+  /// face of the linear extrapolation `linear`. False if it cannot be formed.
+  bool galerkin_predictor(double compliance, double separation, const Vector& linear);
+  void remember_step(double compliance);
   std::vector<Vector> recent_pressures_;  // step k in slot k mod (period + 1)
   bool seeded_ = false;                   // slots of steps -n..0 hold a seed cycle
   std::size_t ring_start_ = 0;            // first step whose pressure is in the ring
