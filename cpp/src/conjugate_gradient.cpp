@@ -29,6 +29,8 @@ void ConjugateGradientSolver::solve(const Vector& heights, double compliance,
   if (solution.pressure.size() != n) solution.pressure = Vector::Zero(n);
   solution.gap.resize(n);
   solution.pressure = solution.pressure.cwiseMax(0.0);
+  solution.cg_steps = solution.expansion_steps = solution.proportioning_steps = 0;
+  solution.initial_residual = 0.0;
   if (control == Control::load) {
     solve_load(heights, compliance, value, solution);
   } else {
@@ -69,6 +71,7 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
     // residual() from the split gradient: free (p > 0) plus chopped (g < 0).
     scaled_residual = std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(n));
     if (scale > 0.0) scaled_residual /= scale;
+    if (iteration == 0 && since_exact == 0) solution.initial_residual = scaled_residual;
     if (scaled_residual <= options_.tol) {
       if (since_exact == 0) break;
       // Converged on an updated gap: confirm on an exact one.
@@ -88,10 +91,12 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
     bool projected = false;
     if (chopped_norm2 > kProportioningRatio * kProportioningRatio * free_norm2) {
       proportioning_step(compliance, chopped_norm2, solution);
+      ++solution.proportioning_steps;
     } else {
       const double curvature = apply_operator(compliance);
       if (!(curvature > 0.0)) fail("cg", scaled_residual, iteration);
       projected = !cg_step(curvature, solution);
+      ++(projected ? solution.expansion_steps : solution.cg_steps);
       if (!projected) {
         ++since_exact;
         if (since_exact < exact_gap_interval_) {

@@ -37,6 +37,11 @@ struct ContactSolution {
   double load = 0.0;      ///< P = (element measure) sum_i p_i (N/m on a line, N on a surface)
   int iterations = 0;
   double residual = 0.0;  ///< final complementarity residual
+  /// The CG solver's iterations by kind under separation control (they sum to
+  /// `iterations`): CG steps inside a face, projected expansion steps,
+  /// proportioning steps.
+  int cg_steps = 0, expansion_steps = 0, proportioning_steps = 0;
+  double initial_residual = 0.0;  ///< the residual of the warm start
 };
 
 /// Raised when a solve misses its tolerance within the iteration cap.
@@ -107,7 +112,9 @@ class ConjugateGradientSolver final : public ContactSolver {
     conjugate,  ///< same face: conjugate to the last direction
   };
   // Gamma of MPRGP: proportioning when ||chopped|| > Gamma ||free gradient||
-  // (Gamma = 0.5 and 2 measured no better than 1 on the paper's base case).
+  // (Gamma = 0.5 and 2 measured no better than 1 on the paper's base case; in
+  // the first cycle from virgin, N = 4096, 0.3 and 3 took 25.4 and 26.5
+  // iterations per step against 25.7, and 0.1 did not converge).
   static constexpr double kProportioningRatio = 1.0;
 
   void solve_separation(const Vector& heights, double compliance, double separation,
