@@ -125,6 +125,8 @@ ClusterPreconditioner::ClusterPreconditioner(const Kernel& kernel,
   scratch_in_ = Vector::Zero(n);
   scratch_out_ = Vector::Zero(n);
   local_scratch_ = Vector::Zero(n);
+  coarse_response_ = Vector::Zero(n);
+  level_field_ = Vector::Zero(n);
   // The FFT inverse kernel alone needs neither the block-sum tables (16 bytes
   // x 4 N: 270 MB at 2048^2) nor the Toeplitz factor.
   if (fft_only_) return;
@@ -258,24 +260,12 @@ void ClusterPreconditioner::update_coarse_space(bool same_compliance) {
   // O(clusters^2) assembly and O(clusters^3) factorisation would outweigh the
   // iterations saved: no coarse space then.
   const Eigen::Index count = static_cast<Eigen::Index>(clusters_.size());
-  // Where the clusters only moved their edges by a few points since the
-  // coarse matrix was factored, keep that factor: E_old is still symmetric
-  // positive definite, so M stays a valid preconditioner, and refactoring it
-  // (count^3/3) at every face change cost more than the iterations it saves.
-  if (coarse_ok_ && same_compliance && factored_clusters_.size() == clusters_.size()) {
-    bool close = true;
-    for (std::size_t a = 0; a < clusters_.size() && close; ++a) {
-      const Run& now = clusters_[a].runs.front();
-      const Run& then = factored_clusters_[a].runs.front();
-      // An eighth of the cluster (at least 2 points): a small move next to the
-      // cluster's own size, so E_old stays close to E. Keeping the factor under
-      // this rule took a steady 1D step at N = 4096 from 0.258 to 0.238 ms.
-      const Eigen::Index slack = std::max<Eigen::Index>(2, factored_clusters_[a].size / 8);
-      close = std::abs(now.row - then.row) <= 1 && std::abs(now.start - then.start) <= slack &&
-              std::abs(clusters_[a].size - factored_clusters_[a].size) <= slack;
-    }
-    if (close) return;
-  }
+  // The coarse matrix is refactored at every change of the clusters: the
+  // balanced form needs E = Z' K Z of the current clusters (Q K is then a
+  // projection). Keeping an older factor while the clusters moved by an eighth
+  // of their size, as the additive form did, took the first cycle of the base
+  // case from 7.3 to 8.9 iterations per step (N = 4096; N = 16384: 8.5 to
+  // 11.4, 376 to 435 ms) and the steady step from 115 to 129 us.
   coarse_ok_ = false;
   if (count == 0 || static_cast<std::size_t>(count) > max_coarse_size_) {
     coarse_matrix_.resize(0, 0);
@@ -327,6 +317,58 @@ void ClusterPreconditioner::apply(const Vector& in, Vector& out) {
     }
     return;
   }
+  if (!coarse_ok_) {
+    apply_local(in, out);
+    return;
+  }
+  // Balanced: M = Q + (I - Q K) M_loc (I - K Q), Q = Z E^-1 Z' (Mandel's balancing
+  // Neumann-Neumann form; Tang, Nabben, Vuik & Erlangga, J. Sci. Comput. 39, 2009,
+  // doi:10.1007/s10915-009-9272-6). The local solves see a residual with no
+  // coarse part, and the coarse correction is made after them, instead of the
+  // additive M_loc + Q, in which the two levels act on the same cluster levels.
+  // On the base case (N = 4096, a face of 802 points in 120 clusters) kappa(M K)
+  // fell from 20.9 to 1.7, the first cycle from 25.7 to 8.9 iterations per step
+  // and a cold solve from 49 to 27; the price is two FFT pairs per application.
+  coarse_levels(in, levels_);
+  spread_levels(levels_, level_field_);
+  kernel_.apply(level_field_, coarse_response_);
+  balanced_in_ = in - compliance_ * coarse_response_;
+  apply_local(balanced_in_, out);
+  kernel_.apply(out, coarse_response_);
+  balanced_in_ = in - compliance_ * coarse_response_;
+  coarse_levels(balanced_in_, levels_);
+  add_levels(levels_, out);
+}
+
+void ClusterPreconditioner::coarse_levels(const Vector& in, Vector& levels) {
+  for (std::size_t a = 0; a < clusters_.size(); ++a) {
+    double sum = 0.0;
+    for_each_piece(clusters_[a], columns_,
+                   [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
+                     sum += in.segment(first, count).sum();
+                   });
+    coarse_rhs_[static_cast<Eigen::Index>(a)] = sum;
+  }
+  levels = coarse_.solve(coarse_rhs_);
+}
+
+void ClusterPreconditioner::spread_levels(const Vector& levels, Vector& field) {
+  field.setZero(kernel_.size());
+  add_levels(levels, field);
+}
+
+void ClusterPreconditioner::add_levels(const Vector& levels, Vector& out) const {
+  for (std::size_t a = 0; a < clusters_.size(); ++a) {
+    const double level = levels[static_cast<Eigen::Index>(a)];
+    for_each_piece(clusters_[a], columns_,
+                   [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
+                     out.segment(first, count).array() += level;
+                   });
+  }
+}
+
+void ClusterPreconditioner::apply_local(const Vector& in, Vector& out) {
+  const Eigen::Index n = in.size();
   out.setZero(n);
   if (any_fft_) {
     scratch_in_.setZero();
@@ -365,23 +407,6 @@ void ClusterPreconditioner::apply(const Vector& in, Vector& out) {
     for_each_piece(cluster, columns_,
                    [&](Eigen::Index first, Eigen::Index offset, Eigen::Index count) {
                      out.segment(first, count) += inverse_compliance * local.segment(offset, count);
-                   });
-  }
-  if (!coarse_ok_) return;
-  for (std::size_t a = 0; a < clusters_.size(); ++a) {
-    double sum = 0.0;
-    for_each_piece(clusters_[a], columns_,
-                   [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
-                     sum += in.segment(first, count).sum();
-                   });
-    coarse_rhs_[static_cast<Eigen::Index>(a)] = sum;
-  }
-  const Vector levels = coarse_.solve(coarse_rhs_);
-  for (std::size_t a = 0; a < clusters_.size(); ++a) {
-    const double level = levels[static_cast<Eigen::Index>(a)];
-    for_each_piece(clusters_[a], columns_,
-                   [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
-                     out.segment(first, count).array() += level;
                    });
   }
 }
