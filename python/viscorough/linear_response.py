@@ -24,12 +24,34 @@ On a surface (DESIGN.md section 10) the same holds per cell, with a b in place
 of a; k~ is then given per unit length lambda = Lx of the cell, k~ = -(1/E)
 (dP/ds) lambda/(Lx Ly), the groups of viscorough.dimensionless: on a square
 cell W~ = W/(E0 h_rms^2 lambda) = pi k~ (E''/E0) ds~^2 as on a line.
+
+Moving edges (edges="moving", opt-in). The steady cycle's pressure swing is
+R = |E*(omega)|/E0 times an elastic cycle's at the same ds, while its
+displacement swing is ds. So the two edges of the set move on different
+scales: while the gap opens, a point leaves when its pressure reaches 0, as in
+an elastic opening by A = R ds; while it closes, a point outside enters when
+its gap closes, and the gap outside moves as the displacement does, as in an
+elastic closing by ds only (G dp / |E*| does not depend on the modulus). Over
+the cycle the set spans C(s0 - ds) to C(s0 + A), and the stiffness the cycle
+sees is the mean of k~ over that span, the secant of the elastic law P~(s)
+(load per unit modulus, per unit lambda on a surface):
+
+    k~_moving(omega) = (P~(s0 - ds) - P~(s0 + A)) / (ds + A),   A = ds |E*|/E0,
+
+equal to k~ while one contact set covers the span (P~ is linear on a set), so
+-> k~ as ds -> 0; for an elastic solid (R = 1) the symmetric secant. A model,
+not an exact result, with no fitted constant: on 48 held-out points (4
+profiles, Omega = 1 to 50, ds~ = 3.5e-3 to 0.035) |W/W_sim - 1| is median 0.4 %,
+worst 4.0 % against 4.9 % / 75 % for the fixed set; the alternatives measured
+(k~ at s0 + A/2, the symmetric secant over s0 +- A, the opening secant over
+s0 .. s0 + A, the mean of the two halves' secants) do worse: worst 19 %, 485 %,
+9 %, 41 % (bench/edge_correction.py; table in LinearResponse.dissipated_work).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Optional
+from dataclasses import dataclass, field
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -41,7 +63,11 @@ from .options import Options
 from .fourier import inverse_real_fft, real_fft
 from .simulate import ConvergenceError, elastic_contact
 
-__all__ = ["linear_response", "LinearResponse"]
+__all__ = ["linear_response", "LinearResponse", "EDGES"]
+
+# dissipated_work's edge models: the contact set at s0 held over the cycle
+# (exact while it holds), or its edges moving (module docstring).
+EDGES = ("fixed", "moving")
 
 # CG on G_CC x = 1 stops at ||r|| <= this fraction of ||1||. The error of
 # k~ = a 1^T x is then e^T G_CC e <= ||r||^2 / lambda_min (CG's iterate
@@ -62,7 +88,10 @@ class LinearResponse:
     contact_fraction: the area fraction of that set; h_rms: the profile's or
     surface's (m), for the dimensionless work; material: whose loss modulus E''
     sets the work; cell_per_length: Lx Ly / lambda of a surface (m), 1 for a
-    profile, what turns k~ back into the stiffness per cell.
+    profile, what turns k~ back into the stiffness per cell. elastic_solve:
+    s -> (P~(s), contact set), P~ the elastic load per unit modulus in k~'s
+    units (m), for edges="moving" (set by linear_response; None: only
+    "fixed" is available).
     """
 
     stiffness: float
@@ -72,21 +101,83 @@ class LinearResponse:
     h_rms: float
     material: Material
     cell_per_length: float = 1.0
+    elastic_solve: Optional[Callable[[float], tuple]] = field(
+        default=None, repr=False, compare=False)
 
-    def dissipated_work(self, omega) -> np.ndarray:
+    def dissipated_work(self, omega, edges: str = "fixed") -> np.ndarray:
         """W = pi k~ E''(omega) ds^2: J per cycle per unit length of a profile
         (per cell of a surface: times cell_per_length), at the angular
-        frequencies omega (rad/s, >= 0; array in, array out)."""
+        frequencies omega (rad/s, >= 0; array in, array out).
+
+        edges: "fixed" (default) uses k~ of the set at s0, exact while that
+        set holds over the cycle, an over-prediction once the edges move;
+        "moving" uses moving_stiffness(omega) (module docstring), one more
+        elastic solve per distinct frequency. Measured |W_est/W - 1| against
+        full simulations (bench/edge_correction.py, results in
+        bench/results/edge_correction.txt: the paper's solid, s~0 = 0.35,
+        steady state; 64 steps per cycle on profiles, 32 on surfaces),
+        median / worst:
+
+            Omega                           1          3          8          50
+            calibration     fixed    0.1/3.4%  1.6/13%   5.5/35%   12/66%
+            (1 profile,     moving   0.1/0.3%  0.3/1.3%  0.4/0.7%  0.2/3.3%
+            24 points)
+            held out        fixed    0.6/8.4%  2.3/19%   9.4/43%   17/75%
+            (4 profiles,    moving   0.1/1.1%  0.3/0.9%  0.5/1.0%  1.0/4.0%
+            48 points)
+            surfaces        fixed    1.4/3.0%     -      17/30%    30/55%
+            (3, 18 points)  moving   0.4/0.7%     -      0.1/0.2%  1.7/3.1%
+
+        Calibration: H = 0.7, N = 2048, ds~ = 1e-4 to 0.035 (the model has no
+        fitted constant; this profile only chose it among candidates); held
+        out: H = 0.6/0.7/0.9, N = 2048 and 4096, ds~ = 3.5e-3/0.01/0.035;
+        surfaces: H = 0.6/0.7/0.9 at 128^2 and 256^2, ds~ = 3.5e-3/0.035.
+        "fixed" over-predicts (-0.2 % to +75 %), "moving" lies within -1.3 %
+        to +4.0 %. "moving" is worst where the opening swing A = ds |E*|/E0
+        nears the mean gap (Omega = 50 at ds~ = 0.035, A ~ s0: over by 1.6 to
+        4.0 %; elsewhere within 1.6 %); at low Omega (Omega = 1, |E*|/E0 =
+        1.4) the edges move little and "fixed" is within 1.4 % up to ds~ =
+        0.01, "moving" within 0.6 %.
+        """
         omega = _frequencies(omega)
-        return np.pi * self.stiffness * self.cell_per_length * self.material.loss_modulus(
+        edges = checks.choice("edges", edges, EDGES)
+        stiffness = self.stiffness if edges == "fixed" else self.moving_stiffness(omega)
+        return np.pi * stiffness * self.cell_per_length * self.material.loss_modulus(
             omega) * self.amplitude**2
 
-    def dimensionless_work(self, omega) -> np.ndarray:
+    def dimensionless_work(self, omega, edges: str = "fixed") -> np.ndarray:
         """W~ = pi k~ (E''/E0) ds~^2 at omega (rad/s), the W~ of
         viscorough.dimensionless (W / (E0 h_rms^2) on a line); for the paper's
-        Omega = omega tau, pass Omega / tau."""
-        return self.dissipated_work(omega) / (
+        Omega = omega tau, pass Omega / tau. edges: as dissipated_work."""
+        return self.dissipated_work(omega, edges) / (
             self.cell_per_length * self.material.E0 * self.h_rms**2)
+
+    def moving_stiffness(self, omega) -> np.ndarray:
+        """k~_moving(omega) = (P~(s0 - ds) - P~(s0 + A)) / (ds + A), A = ds
+        |E*(omega)|/E0 (module docstring): the mean of k~ over the span the
+        contact set sweeps in the steady cycle; array shaped as omega."""
+        omega = _frequencies(omega)
+        if self.elastic_solve is None:
+            raise checks.ParameterError(
+                "edges", "'moving' needs the elastic load law P~(s): build the "
+                "estimate with viscorough.linear_response")
+        s0, ds = self.separation, self.amplitude
+        closed, closed_set = self.elastic_solve(s0 - ds)
+        mean_set = self.elastic_solve(s0)[1]
+        closes_on_mean = np.array_equal(closed_set, mean_set)
+        swings = ds * np.abs(self.material.complex_modulus(omega)) / self.material.E0
+        unique, where = np.unique(swings, return_inverse=True)
+        secants = np.empty(unique.size)
+        for i, swing in enumerate(unique):
+            opened, opened_set = self.elastic_solve(s0 + swing)
+            if closes_on_mean and np.array_equal(opened_set, mean_set):
+                # One set over the span (sets nest as s grows): P~ is linear
+                # there, its secant is k~, which has no solve error divided by
+                # the span (measured 2e-6 at a span of 2.4e-6 h_rms).
+                secants[i] = self.stiffness
+            else:
+                secants[i] = (closed - opened) / (ds + swing)
+        return secants[where].reshape(omega.shape)
 
 
 def linear_response(
@@ -111,6 +202,8 @@ def linear_response(
     solves' tolerance by that step.
 
     separation: mean gap s0 > 0 (m); amplitude: ds in (0, separation) (m).
+    The estimate keeps the elastic solve (profile, body, options) for
+    edges="moving", which solves again at s0 - ds and s0 + ds |E*|/E0.
     body: a :class:`viscorough.Layer` (None: the half-plane or half-space);
     the solve and G_CC use its boundary factor S(q) alike.
     options / settings: the elastic solve's (:data:`viscorough.options.
@@ -134,11 +227,23 @@ def linear_response(
     kernel = _core.Kernel(list(grid.shape), list(grid.lengths), material.nu, factors)
     cell_per_length = grid.cell_measure / grid.lengths[0]
     stiffness = grid.element_measure * _sum_of_inverse(kernel, contact) / cell_per_length
+    scale = material.E0 * cell_per_length
+    solves = {separation: (solution.load / scale, solution.pressure > 0)}
+
+    def elastic_solve(gap: float):
+        # (P~(s), contact set) by the same solve as at s0; cached, as the
+        # secants of many frequencies share the one at s0 - ds.
+        if gap not in solves:
+            other = elastic_contact(profile, material.E0, material.nu, separation=gap,
+                                    body=body, options=options, **settings)
+            solves[gap] = (other.load / scale, other.pressure > 0)
+        return solves[gap]
+
     return LinearResponse(stiffness=float(stiffness), separation=separation,
                           amplitude=amplitude,
                           contact_fraction=contact.size / grid.points,
                           h_rms=profile.h_rms, material=material,
-                          cell_per_length=cell_per_length)
+                          cell_per_length=cell_per_length, elastic_solve=elastic_solve)
 
 
 def _sum_of_inverse(kernel, contact: np.ndarray) -> float:

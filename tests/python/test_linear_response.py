@@ -202,3 +202,118 @@ def test_a_profile_extruded_into_a_square_cell_has_the_profiles_estimate(
         line.dimensionless_work(omega), rel=1e-11)
     assert cell.dissipated_work(omega) == pytest.approx(
         line.dissipated_work(omega) * profile.length, rel=1e-11)
+    # edges="moving" too: the secant of the same loads per unit lambda, whose
+    # solves' tol (1e-10) is divided by the span: measured 2.9e-9 relative.
+    moving = line.dimensionless_work(omega, edges="moving")
+    assert moving[-1] < 0.99 * line.dimensionless_work(omega)[-1]  # edges move
+    assert cell.dimensionless_work(omega, edges="moving") == pytest.approx(
+        moving, rel=1e-8)
+    assert cell.dissipated_work(omega, "moving") == pytest.approx(
+        line.dissipated_work(omega, "moving") * profile.length, rel=1e-8)
+
+
+# edges="moving": k~_moving = (P~(s0 - ds) - P~(s0 + A)) / (ds + A), A = ds
+# |E*|/E0, the secant of the elastic load law P~(s) = L/E over the span the
+# contact set sweeps (linear_response's module docstring).
+
+def westergaard_load(gap_over_amplitude: float, amplitude: float, nu: float) -> float:
+    """P~ = L/E = pi Delta P / (1 - nu^2) (L = lambda p* P, module docstring)."""
+    if gap_over_amplitude >= 1.0:
+        return 0.0  # the sinusoid no longer touches
+    ratio = brentq(lambda p: 1.0 - p + p * np.log(p) - gap_over_amplitude,
+                   1e-300, 1.0 - 1e-15, xtol=1e-300, rtol=1e-15)
+    return np.pi * amplitude * ratio / (1.0 - nu**2)
+
+
+@pytest.mark.parametrize("points", [512, 1024])
+@pytest.mark.parametrize("gap, step, omega", [(0.5, 0.05, 8.0), (0.3, 0.02, 1.0),
+                                              (0.2, 0.1, 8.0)])
+def test_moving_stiffness_is_westergaards_secant(points, gap, step, omega):
+    # The discrete load is an integral over the set, whose edge snapping to
+    # elements averages out: measured |k~_moving / secant - 1| * N <= 0.067 at
+    # N = 256 to 2048 over these cases (<= 0.03 at N >= 512). Tolerance 0.1/N;
+    # the secant differs from k~ at s0 by 0.9 to 38 %, over 20 tolerances.
+    amplitude = 1e-6
+    material = paper_material()
+    x = np.arange(points) / points
+    profile = vr.Profile(amplitude * np.cos(2.0 * np.pi * x), 1e-4)
+    estimate = vr.linear_response(profile, material, gap * amplitude, step * amplitude)
+    swing = step * abs(complex(material.complex_modulus(omega / TAU))) / material.E0
+    expected = (westergaard_load(gap - step, amplitude, material.nu)
+                - westergaard_load(gap + swing, amplitude, material.nu)) / (
+                    (step + swing) * amplitude)
+    moving = float(estimate.moving_stiffness(omega / TAU))
+    assert moving == pytest.approx(expected, rel=0.1 / points)
+    assert abs(moving / estimate.stiffness - 1.0) > 20 * 0.1 / points
+
+
+def test_moving_edges_reduce_to_the_fixed_estimate_as_ds_goes_to_zero(
+        rough_profile_512):
+    # Measured k~_moving / k~ - 1 at Omega = 8: -0.216, -0.073, -0.032, -0.0080
+    # at ds~ = 3.5e-2, 1e-2, 3e-3, 1e-3, then 0 from 3e-4, where one contact set
+    # covers the span [s0 - ds, s0 + A] (checked here by separate solves).
+    profile, material, omega = rough_profile_512, paper_material(), 8.0 / TAU
+    gap = MEAN * profile.h_rms
+    deviations = []
+    for amplitude in (3.5e-2, 1e-2, 3e-3, 1e-3, 1e-4):
+        step = amplitude * profile.h_rms
+        estimate = vr.linear_response(profile, material, gap, step)
+        moving = float(estimate.moving_stiffness(omega))
+        deviations.append(abs(moving / estimate.stiffness - 1.0))
+    swing = step * abs(complex(material.complex_modulus(omega))) / material.E0
+    sets = [vr.elastic_contact(profile, 1.0, 0.5, separation=s).pressure > 0
+            for s in (gap - step, gap, gap + swing)]
+    assert np.array_equal(sets[0], sets[1]) and np.array_equal(sets[2], sets[1])
+    assert deviations[-1] == 0.0  # one set over the span: the secant is k~
+    assert np.all(np.diff(deviations) < 0) and deviations[0] > 0.1
+    assert float(estimate.dissipated_work(omega, edges="moving")) == float(
+        estimate.dissipated_work(omega))
+
+
+def test_moving_edges_match_a_held_out_simulation_at_the_papers_amplitude():
+    # A profile the correction was not calibrated on (H = 0.9, seed 3, N =
+    # 2048; calibration: H = 0.7, seed 1), the paper's ds~ = 0.035 at Omega = 8:
+    # measured W_est / W - 1 = +0.247 fixed, +0.0015 moving
+    # (bench/results/edge_correction.txt). Tolerance: 2 %, twice the worst
+    # moving error on the held-out profiles at Omega = 8 (1.0 %); the fixed
+    # estimate is outside it by more than 10 times.
+    profile = vr.self_affine_profile(h_rms=4.5e-6, m2=4.5e-4, hurst=0.9, rolloff=4,
+                                     scales=64, points_per_min_wavelength=8, seed=3)
+    amplitude, omega = 0.035, 8.0
+    work, _ = steady_cycle(profile, amplitude, omega, 64)
+    estimate = vr.linear_response(profile, paper_material(), MEAN * profile.h_rms,
+                                  amplitude * profile.h_rms)
+    moving = float(estimate.dissipated_work(omega / TAU, edges="moving"))
+    fixed = float(estimate.dissipated_work(omega / TAU))
+    assert moving == pytest.approx(work, rel=0.02)
+    assert fixed / work - 1.0 > 0.2
+
+
+def test_moving_work_is_an_array_of_the_frequencies(rough_profile_512):
+    material = paper_material()
+    estimate = vr.linear_response(rough_profile_512, material,
+                                  MEAN * rough_profile_512.h_rms,
+                                  0.01 * rough_profile_512.h_rms)
+    omega = np.array([[0.0, 10.0], [100.0, 10.0]])
+    work = estimate.dissipated_work(omega, edges="moving")
+    assert work.shape == omega.shape and work[0, 0] == 0.0
+    for index in np.ndindex(omega.shape):
+        assert work[index] == float(estimate.dissipated_work(omega[index], "moving"))
+    assert estimate.dimensionless_work(omega, "moving") == pytest.approx(
+        work / (material.E0 * rough_profile_512.h_rms**2), rel=1e-14)
+
+
+def test_bad_edges_are_refused(rough_profile_512):
+    estimate = vr.linear_response(rough_profile_512, paper_material(),
+                                  MEAN * rough_profile_512.h_rms, 1e-8)
+    for edges in ("Moving", "", None, 1):
+        with pytest.raises(ValueError, match="^edges .*'fixed', 'moving'"):
+            estimate.dissipated_work(1.0, edges=edges)
+        with pytest.raises(ValueError, match="^edges "):
+            estimate.dimensionless_work(1.0, edges)
+    by_hand = vr.LinearResponse(stiffness=1.0, separation=1e-6, amplitude=1e-8,
+                                contact_fraction=0.5, h_rms=1e-6,
+                                material=paper_material())
+    assert float(by_hand.dissipated_work(10.0)) > 0.0
+    with pytest.raises(ValueError, match="^edges .*linear_response"):
+        by_hand.dissipated_work(10.0, edges="moving")
