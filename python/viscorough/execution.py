@@ -250,10 +250,18 @@ def default_workers() -> int:
 # S = 3 (198 once: repeated runs scatter); 346 at n = 32, S = 7. The values
 # below lie 4 % below to 26 % above them (a least-squares fit of the 2D
 # numbers gives A = 52, B = 1.9, D = 0.99, near the 1D ones).
+# On a line the balanced two-level preconditioner adds, once per case, its
+# coarse space: the matrix E = Z' K Z, its Cholesky factor and the copy LLT
+# makes, each at most 1024 x 1024 (kLineMaxCoarseSize) numbers, a bound reached
+# near N = 32768 with the paper's statistics. Measured with it (n = 16, M = 1,
+# S = 1): 191.7 numbers per point from N = 8192 to 32768, where the coarse
+# space grows to its bound (19 MB more than the per-point slope), and 94.7 from
+# 32768 to 131072, past the bound, inside the scatter above.
 _NUMBERS_PER_POINT = 58  # A
 _PER_STEP = 1.6  # B
 _PER_INTERNAL_VARIABLE = 2.0  # C
 _PER_KEPT_STATE = 1.2  # D
+_LINE_COARSE_SPACE = 3 * 1024**2  # numbers, once per case on a line
 
 
 def case_memory(study: Study) -> Tuple[int, int]:
@@ -281,7 +289,8 @@ def case_memory(study: Study) -> Tuple[int, int]:
     per_point = (_NUMBERS_PER_POINT + _PER_STEP * (steps + 1)
                  + _PER_INTERNAL_VARIABLE * internal
                  + _PER_KEPT_STATE * evaluated * (steps + 1 + internal))
-    return int(math.ceil(8 * per_point * points)), int(points)
+    coarse = _LINE_COARSE_SPACE if study.geometry.DIMENSIONS == 1 else 0
+    return int(math.ceil(8 * (per_point * points + coarse))), int(points)
 
 
 def _available_memory() -> Optional[Tuple[int, str]]:

@@ -227,8 +227,9 @@ def test_grid_too_large_for_the_dask_workers_is_refused(tiny, tmp_path,
 @pytest.mark.slow
 def test_case_memory_matches_the_measured_peak(tiny, tmp_path):
     """The estimate against the peak resident memory (VmHWM) of real cases, in
-    a fresh process: the growth from N = 8192 to N = 32768 points, so that the
-    interpreter and the libraries cancel out."""
+    a fresh process: the growth from N = 32768 to N = 131072 points, so that the
+    interpreter, the libraries and the bounded coarse space (at its 1024
+    clusters from about N = 32768 on; execution.py) cancel out."""
     script = tmp_path / "peak.py"
     script.write_text(
         "import sys\n"
@@ -240,7 +241,7 @@ def test_case_memory_matches_the_measured_peak(tiny, tmp_path):
         "            return int(line.split()[1]) * 1024\n"
         "study = Study.from_toml(sys.argv[1])\n"
         "run_case(study.replace(**{'profile.scales': 4}), 0, 0)  # warm up\n"
-        "for scales in (256, 1024):\n"
+        "for scales in (1024, 4096):\n"
         "    run_case(study.replace(**{'profile.scales': scales}), 0, 0)\n"
         "    print(peak())\n")
     # One Omega and no search: S = 1 exactly.
@@ -250,9 +251,9 @@ def test_case_memory_matches_the_measured_peak(tiny, tmp_path):
     out = subprocess.run([sys.executable, str(script), str(write_study(one, tmp_path))],
                          capture_output=True, text=True, check=True, timeout=120)
     small_peak, large_peak = map(int, out.stdout.split())
-    sizes = [case_memory(one.replace(**{"profile.scales": s})) for s in (256, 1024)]
+    sizes = [case_memory(one.replace(**{"profile.scales": s})) for s in (1024, 4096)]
     (small, small_points), (large, large_points) = sizes
-    assert (small_points, large_points) == (8192, 32768)
+    assert (small_points, large_points) == (32768, 131072)
     measured = (large_peak - small_peak) / (large_points - small_points)
     estimated = (large - small) / (large_points - small_points)
     # Such measurements scatter from 91 to 120 numbers per point between runs
