@@ -72,7 +72,10 @@ class ClusterPreconditioner {
   // weakly; the iterations are spent on face changes instead (half of them
   // are expansion steps). So a surface takes the FFT inverse kernel on the
   // whole free set by default, and the levels stay available by argument.
-  // (Measured with the additive two-level form, before the balanced one.)
+  // (Measured with the additive two-level form. With the balanced one, a
+  // coarse space of cluster levels over the FFT inverse kernel cut the first
+  // cycle at 128^2 from 24.0 to 18.3 iterations per step, but took 1.3 s
+  // against 0.7 s per cycle: still not worth it.)
   static constexpr Eigen::Index kSurfaceMaxLocalSize = 0;
   static constexpr std::size_t kSurfaceMaxCoarseSize = 0;
 
