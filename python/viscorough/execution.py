@@ -250,13 +250,17 @@ def default_workers() -> int:
 # S = 3 (198 once: repeated runs scatter); 346 at n = 32, S = 7. The values
 # below lie 4 % below to 26 % above them (a least-squares fit of the 2D
 # numbers gives A = 52, B = 1.9, D = 0.99, near the 1D ones).
-# On a line the balanced two-level preconditioner adds, once per case, its
-# coarse space: the matrix E = Z' K Z, its Cholesky factor and the copy LLT
-# makes, each at most 1024 x 1024 (kLineMaxCoarseSize) numbers, a bound reached
-# near N = 32768 with the paper's statistics. Measured with it (n = 16, M = 1,
-# S = 1): 191.7 numbers per point from N = 8192 to 32768, where the coarse
-# space grows to its bound (19 MB more than the per-point slope), and 94.7 from
-# 32768 to 131072, past the bound, inside the scatter above.
+# Re-measured with the balanced two-level preconditioner and the Galerkin
+# predictor of the stepper, the FFT preconditioner selected so that the
+# coarse space below stays out: 94, 190, 138, 117, 218, 359 numbers per point
+# for the six lines above; the model lies 11 to 29 % above them, kept so for
+# surfaces (whose per-step cost is higher) and for safety.
+# On a line the balanced preconditioner also keeps, once per case, its coarse
+# space: the matrix E = Z' K Z, its Cholesky factor and the copy LLT makes,
+# each at most 1024 x 1024 (kLineMaxCoarseSize) numbers; there is none beyond
+# 1024 patches, so it comes and goes with the patches a run meets (measured
+# with it, n = 16, M = 1, S = 1: 191.7 numbers per point from N = 8192 to
+# 32768, where it grows to its bound, 19 MB, and 94.7 from 32768 to 131072).
 _NUMBERS_PER_POINT = 58  # A
 _PER_STEP = 1.6  # B
 _PER_INTERNAL_VARIABLE = 2.0  # C

@@ -227,9 +227,11 @@ def test_grid_too_large_for_the_dask_workers_is_refused(tiny, tmp_path,
 @pytest.mark.slow
 def test_case_memory_matches_the_measured_peak(tiny, tmp_path):
     """The estimate against the peak resident memory (VmHWM) of real cases, in
-    a fresh process: the growth from N = 32768 to N = 131072 points, so that the
-    interpreter, the libraries and the bounded coarse space (at its 1024
-    clusters from about N = 32768 on; execution.py) cancel out."""
+    a fresh process: the growth from N = 8192 to N = 32768 points, so that the
+    interpreter and the libraries cancel out. With the FFT preconditioner: the
+    line's coarse space (a bounded term of case_memory, up to 3 x 1024^2
+    numbers) exists or not depending on how many patches a run meets, and
+    would make the growth measure it instead of the per-point model."""
     script = tmp_path / "peak.py"
     script.write_text(
         "import sys\n"
@@ -241,19 +243,19 @@ def test_case_memory_matches_the_measured_peak(tiny, tmp_path):
         "            return int(line.split()[1]) * 1024\n"
         "study = Study.from_toml(sys.argv[1])\n"
         "run_case(study.replace(**{'profile.scales': 4}), 0, 0)  # warm up\n"
-        "for scales in (1024, 4096):\n"
+        "for scales in (256, 1024):\n"
         "    run_case(study.replace(**{'profile.scales': scales}), 0, 0)\n"
         "    print(peak())\n")
     # One Omega and no search: S = 1 exactly.
     one = tiny.replace(omega=(6.8,), realizations=1, **{
         "grid.hurst": (), "grid.h_rms": (), "search.enabled": False,
-        "profile.points_per_min_wavelength": 8})
+        "profile.points_per_min_wavelength": 8, "solver.preconditioner": "fft"})
     out = subprocess.run([sys.executable, str(script), str(write_study(one, tmp_path))],
                          capture_output=True, text=True, check=True, timeout=120)
     small_peak, large_peak = map(int, out.stdout.split())
-    sizes = [case_memory(one.replace(**{"profile.scales": s})) for s in (1024, 4096)]
+    sizes = [case_memory(one.replace(**{"profile.scales": s})) for s in (256, 1024)]
     (small, small_points), (large, large_points) = sizes
-    assert (small_points, large_points) == (32768, 131072)
+    assert (small_points, large_points) == (8192, 32768)
     measured = (large_peak - small_peak) / (large_points - small_points)
     estimated = (large - small) / (large_points - small_points)
     # Such measurements scatter from 91 to 120 numbers per point between runs
