@@ -6,6 +6,7 @@ here from the stores."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -39,6 +40,11 @@ def test_the_surface_study_is_the_papers_question_on_surfaces():
     assert study.make_geometry(0, 0).shape == (256, 256)
     assert 6.8 in SURFACE_OMEGA and min(SURFACE_OMEGA) == study.search.omega_min
     assert max(SURFACE_OMEGA) == study.search.omega_max
+
+
+def test_the_example_study_file_is_reproduce_surfaces_study():
+    example = Path(__file__).parents[2] / "examples" / "surface_study.toml"
+    assert Study.from_toml(example) == surface_paper_study()
 
 
 def test_the_line_counterpart_has_the_same_band_and_everything_else():

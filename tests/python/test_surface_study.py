@@ -31,7 +31,7 @@ from viscorough.study import (
     SurfaceSpec,
 )
 
-EXAMPLE = Path(__file__).parents[2] / "examples" / "surface_study.toml"
+EXAMPLE = Path(__file__).parents[2] / "examples" / "surface_study_small.toml"
 RESULTS = ("work", "cycles", "work_max", "omega_max", "peak_at_edge",
            "search_converged", "search_omega", "search_work", "solver_calls",
            "wavelength", "status")
