@@ -159,7 +159,7 @@ def side_by_side_section(surface_store, line_store, paper_store=None) -> list:
 
     columns = [("surface", surface_store), ("line, same band", line_store)]
     if paper_store is not None:
-        columns.append(("line, paper's 128 scales", paper_store))
+        columns.append(("line, the paper's band", paper_store))
     groups, labels = [], []
     for label, store in columns:
         dataset = open_results(store)
