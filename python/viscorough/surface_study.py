@@ -85,16 +85,28 @@ def line_counterpart(study: Study, points_per_min_wavelength: int = 32,
         profile=profile, surface=None)
 
 
+def _steady_work(study: Study, geometry, omega: float) -> float:
+    """W~ of `geometry` in the periodic steady state at Omega = `omega` under
+    the study's law, material and solver (as one Omega of a case)."""
+    from .dimensionless import dimensionless
+    from .laws import SinusoidalSeparation
+    from .simulate import simulate
+
+    tau = study.material.tau
+    law = SinusoidalSeparation.from_dimensionless(study.law.s0, study.law.ds, omega,
+                                                  geometry.h_rms, tau)
+    result = simulate(geometry, study.material.build(), law, cycles=None,
+                      options=study.solver)
+    return float(dimensionless(result, h_rms=geometry.h_rms, tau=tau)
+                 .dissipated_work[-1])
+
+
 def similarity_check(study: Study, realizations=(0, 1), omega: float = 6.8) -> list:
     """Show the exact similarities on a few cases (Markdown lines): W~ at
     `omega` computed afresh, not copied, at the base point and at each other
     h_rms and m2 of the grid, for the given realizations; the relative
     differences should sit at the solver's tolerance, not at the spread
     between realizations."""
-    from .dimensionless import dimensionless
-    from .laws import SinusoidalSeparation
-    from .simulate import simulate
-
     points = study.points()
     base = study.base_point()
     others = [(name, index) for index, point in enumerate(points)
@@ -103,16 +115,8 @@ def similarity_check(study: Study, realizations=(0, 1), omega: float = 6.8) -> l
               and point.hurst == base.hurst]
     if not others:
         return []
-    material = study.material.build()
-    tau = study.material.tau
-
     def work(point: int, realization: int) -> float:
-        geometry = study.make_geometry(point, realization)
-        law = SinusoidalSeparation.from_dimensionless(study.law.s0, study.law.ds, omega,
-                                                      geometry.h_rms, tau)
-        result = simulate(geometry, material, law, cycles=None, options=study.solver)
-        return float(dimensionless(result, h_rms=geometry.h_rms, tau=tau)
-                     .dissipated_work[-1])
+        return _steady_work(study, study.make_geometry(point, realization), omega)
 
     lines = ["## Exact similarities on surfaces, shown", "",
              f"W~ at Omega = {omega:g}, each case computed afresh (not copied), "
@@ -217,15 +221,9 @@ def resolution_check(study: Study, omega: float = 6.8, realization: int = 0) -> 
     twice the scales (the README's resolution table says more)."""
     from dataclasses import replace
 
-    from .dimensionless import dimensionless
-    from .laws import SinusoidalSeparation
-    from .simulate import simulate
-
     surface = study.surface
     if surface is None or surface.file is not None:
         return []
-    material = study.material.build()
-    tau = study.material.tau
     hursts = sorted(set(study.grid.hurst) | {surface.hurst})
     hursts = [hursts[0], hursts[-1]] if len(hursts) > 1 else hursts
     variants = (("study grid", surface.scales, surface.points_per_min_wavelength),
@@ -238,11 +236,7 @@ def resolution_check(study: Study, omega: float = 6.8, realization: int = 0) -> 
                        points_per_min_wavelength=points)
         geometry = study.replace(surface=spec, grid=type(study.grid)()).make_geometry(
             0, realization)
-        law = SinusoidalSeparation.from_dimensionless(study.law.s0, study.law.ds, omega,
-                                                      geometry.h_rms, tau)
-        result = simulate(geometry, material, law, cycles=None, options=study.solver)
-        return float(dimensionless(result, h_rms=geometry.h_rms, tau=tau)
-                     .dissipated_work[-1])
+        return _steady_work(study, geometry, omega)
 
     lines = ["## The grid's convergence, shown", "",
              f"W~ at Omega = {omega:g}, realization {realization}, on the study's "
