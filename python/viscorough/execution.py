@@ -253,8 +253,9 @@ def default_workers() -> int:
 # Re-measured with the balanced two-level preconditioner and the Galerkin
 # predictor of the stepper, the FFT preconditioner selected so that the
 # coarse space below stays out: 94, 190, 138, 117, 218, 359 numbers per point
-# for the six lines above; the model lies 11 to 29 % above them, kept so for
-# surfaces (whose per-step cost is higher) and for safety.
+# for the six lines above (the first 76 in a fresh CI virtual environment); the
+# model lies 11 to 29 % above them here, kept so for surfaces (whose per-step
+# cost is higher) and for safety.
 # On a line the balanced preconditioner also keeps, once per case, its coarse
 # space: the matrix E = Z' K Z, its Cholesky factor and the copy LLT makes,
 # each at most 1024 x 1024 (kLineMaxCoarseSize) numbers; there is none beyond
