@@ -839,6 +839,7 @@ def cycle_section(report, core, points):
         ),
     )
     steady_cycle_section(report, core, points, heights, length)
+    whole_run_section(report, points, heights, length)
     work_default, work_paper = work(default.load), work(paper.load)
     report.sections.setdefault("checks", []).append(
         (
@@ -847,6 +848,44 @@ def cycle_section(report, core, points):
             abs(work_paper / work_default - 1),
         )
     )
+
+
+def whole_run_section(report, points, heights, length):
+    """A whole default run from the virgin body as a new user runs it (issue 15):
+    vr.simulate with its defaults, to the periodic steady state; the paper's
+    algorithm (active set, full-sum history, paper scheme, the last step as
+    first guess) over the same cycles and steps. Times the installed package."""
+    import viscorough as vr
+
+    print(
+        "\nA whole default run from the virgin body (vr.simulate defaults: "
+        f"{vr.Options().steps_per_cycle} steps per cycle to steady_tol "
+        f"{vr.Options().steady_tol:g}); the paper's algorithm over the same cycles; "
+        "rel.diff: |W - W_default| / W_default in the last cycle",
+        flush=True,
+    )
+    profile = vr.Profile(heights, length)
+    material = vr.Material.standard_linear_solid(E0=E0, E_inf=E_INF, tau=TAU, nu=NU)
+    law = vr.SinusoidalSeparation.from_dimensionless(MEAN_GAP, GAP_AMPLITUDE, OMEGA,
+                                                     H_RMS, TAU)
+    vr.simulate(profile, material, law, cycles=1)  # plans FFTs
+    with Stopwatch() as watch:
+        default = vr.simulate(profile, material, law)
+    steps = default.time.size
+    report.add("cycle", Timing(
+        "viscorough default run (vr.simulate)", points, watch.elapsed,
+        float(np.mean(default.iterations)),
+        note=f"{default.cycles} cycles, {steps} steps; time per run"))
+    with Stopwatch() as watch:
+        paper = vr.simulate(profile, material, law, cycles=default.cycles,
+                            solver="active-set", history="full-sum", scheme="paper",
+                            warm_start="extrapolate")
+    work_default = default.dissipated_work()[-1]
+    report.add("cycle", Timing(
+        "viscorough paper mode, the same run", points, watch.elapsed,
+        float(np.mean(paper.iterations)),
+        abs(paper.dissipated_work()[-1] / work_default - 1),
+        "iters: active-set iterations; W: paper scheme vs linear"))
 
 
 def steady_cycle_section(report, core, points, heights, length):
@@ -1415,6 +1454,14 @@ def summary(report):
             "cycle",
             "viscorough default (cg",
             "viscorough paper mode (active",
+            points,
+        )
+        line(
+            "3. a whole default run vs the paper's algorithm (issue 15: 50x)",
+            50,
+            "cycle",
+            "viscorough default run",
+            "viscorough paper mode, the same",
             points,
         )
         line(
