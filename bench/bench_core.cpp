@@ -311,6 +311,18 @@ class CycleRunner {
 
 // simulate()'s stopping rule (python/viscorough/simulate.py, _steady): the last
 // change of W below tol, and so the geometric tail change r / (1 - r).
+// Times the steps of one cycle of `runner` (each benchmark iteration one
+// step), with the CG iterations per step as a counter.
+void time_steps(benchmark::State& state, CycleRunner& runner) {
+  runner.begin_cycle();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(runner.advance());
+  }
+  state.counters["iters/step"] =
+      benchmark::Counter(static_cast<double>(runner.cycle_iterations()),
+                         benchmark::Counter::kAvgIterations);
+}
+
 bool steady(const std::vector<double>& works, double tolerance) {
   const std::size_t k = works.size();
   if (k < 2) return false;
@@ -404,13 +416,7 @@ void warm_step(benchmark::State& state, std::size_t points, int warm_cycles,
       if (previous_cycle && steady(works, 1e-8)) break;
     }
   }
-  runner->begin_cycle();
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(runner->advance());
-  }
-  state.counters["iters/step"] =
-      benchmark::Counter(static_cast<double>(runner->cycle_iterations()),
-                         benchmark::Counter::kAvgIterations);
+  time_steps(state, *runner);
   state.counters["W~"] = runner->work() / (kRubberyModulus * kHeightRms * kHeightRms);
 }
 
@@ -429,13 +435,7 @@ void warm_step_terms(benchmark::State& state, std::size_t points, int terms) {
       if (steady(works, 1e-8)) break;
     }
   }
-  runner->begin_cycle();
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(runner->advance());
-  }
-  state.counters["iters/step"] =
-      benchmark::Counter(static_cast<double>(runner->cycle_iterations()),
-                         benchmark::Counter::kAvgIterations);
+  time_steps(state, *runner);
 }
 
 // The history update alone (prepare + commit) on a solid of `terms` terms.

@@ -115,6 +115,24 @@ def line_of(text: str, needle: str) -> int:
     return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
 
 
+def assert_bad_key_is_located(tmp_path, text: str, old: str, new: str, key: str,
+                               needle: str, words: str) -> None:
+    """A study file with `old` replaced by `new` is refused with a StudyError
+    naming `key`, the line holding `needle` and the file, and saying `words`."""
+    from viscorough.study import Study, StudyError
+
+    assert old in text
+    bad = text.replace(old, new, 1)
+    path = write(tmp_path, bad)
+    with pytest.raises(StudyError) as caught:
+        Study.from_toml(path)
+    error = caught.value
+    assert error.key == key
+    assert error.line == line_of(bad, needle)
+    assert str(error).startswith(f"{path}:{error.line}: {key}: ")
+    assert words in str(error)
+
+
 def observed_order(errors) -> float:
     """log2 of the error ratio per halving of the step, averaged over the halvings."""
     errors = np.asarray(errors)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import line_of, write
+from conftest import assert_bad_key_is_located, line_of, write
 from viscorough.study import (
     GridSpec,
     MaterialSpec,
@@ -145,18 +145,7 @@ def test_frequency_range_form(tmp_path):
     ],
 )
 def test_bad_keys_name_the_key_and_the_line(tmp_path, old, new, key, needle, words):
-    text = tiny_text()
-    assert old in text
-    bad = text.replace(old, new, 1)
-    path = write(tmp_path, bad)
-    with pytest.raises(StudyError) as caught:
-        Study.from_toml(path)
-    error = caught.value
-    assert error.key == key
-    assert error.line == line_of(bad, needle)
-    message = str(error)
-    assert message.startswith(f"{path}:{error.line}: {key}: ")
-    assert words in message
+    assert_bad_key_is_located(tmp_path, tiny_text(), old, new, key, needle, words)
 
 
 def test_missing_keys_and_syntax_errors(tmp_path):

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import counting, line_of, write
+from conftest import assert_bad_key_is_located, counting, line_of, write
 
 import viscorough as vr
 from viscorough.execution import case_memory, run_case, run_study
@@ -194,16 +194,7 @@ def test_both_or_neither_section_is_refused(tmp_path):
 )
 def test_bad_surface_keys_name_the_key_and_the_line(tmp_path, old, new, key, needle,
                                                    words):
-    assert old in SURFACE_TEXT
-    bad = SURFACE_TEXT.replace(old, new, 1)
-    path = write(tmp_path, bad)
-    with pytest.raises(StudyError) as caught:
-        Study.from_toml(path)
-    error = caught.value
-    assert error.key == key
-    assert error.line == line_of(bad, needle)
-    assert str(error).startswith(f"{path}:{error.line}: {key}: ")
-    assert words in str(error)
+    assert_bad_key_is_located(tmp_path, SURFACE_TEXT, old, new, key, needle, words)
 
 
 # ----------------------------------------------------------------------------
