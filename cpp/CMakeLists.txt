@@ -8,6 +8,7 @@ add_library(viscorough_core STATIC
   src/conjugate_gradient.cpp
   src/active_set.cpp
   src/cluster_preconditioner.cpp
+  src/sparse_field.cpp
   src/stepper.cpp)
 add_library(viscorough::core ALIAS viscorough_core)
 target_include_directories(viscorough_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

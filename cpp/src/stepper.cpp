@@ -1,5 +1,6 @@
 #include "viscorough/stepper.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
@@ -38,7 +39,7 @@ Stepper::Stepper(const Vector& heights, Grid grid, const Material& material,
   solution_.pressure = Vector::Zero(n);
   solution_.gap = Vector::Zero(n);
   if (options_.warm_start_period > 0) {
-    recent_pressures_.assign(options_.warm_start_period + 1, Vector());
+    recent_pressures_.assign(options_.warm_start_period + 1, SparseField());
   }
 }
 
@@ -81,14 +82,15 @@ StepRecord Stepper::step(double time, Control control, double value) {
     // The previous cycle's increment at this phase (step index alpha).
     const long long alpha = static_cast<long long>(steps_taken_);
     const long long n_steps = static_cast<long long>(period);
-    const Vector& same_phase = recent_pressure(alpha - n_steps);
-    const Vector& before_same_phase = recent_pressure(alpha - n_steps - 1);
+    recent_pressure(alpha - n_steps).unpack(same_phase_);
+    recent_pressure(alpha - n_steps - 1).unpack(before_same_phase_);
     // Off the previous cycle's contact set the guess is zero, not the round-off
     // of p^(alpha-1) - p^(alpha-n-1): a tiny positive p where the body has just
     // lifted off puts that point's whole gap into the residual.
     solution_.pressure =
-        (same_phase.array() > 0.0)
-            .select((last_pressure + (same_phase - before_same_phase)).cwiseMax(0.0), 0.0);
+        (same_phase_.array() > 0.0)
+            .select((last_pressure + (same_phase_ - before_same_phase_)).cwiseMax(0.0),
+                    0.0);
   } else if (steps_taken_ >= 2 && last_time_step_ > 0.0) {
     const double ratio = time_step / last_time_step_;
     const Vector linear = last_pressure + ratio * (last_pressure - older_pressure_);
@@ -102,7 +104,9 @@ StepRecord Stepper::step(double time, Control control, double value) {
   older_pressure_ = last_pressure;
   last_time_step_ = time_step;
   history_->commit(solution_.pressure);
-  if (period > 0) recent_pressures_[steps_taken_ % (period + 1)] = solution_.pressure;
+  if (period > 0) {
+    recent_pressures_[steps_taken_ % (period + 1)] = SparseField(solution_.pressure);
+  }
   creep_pressure_ = compliance * solution_.pressure + known_part_;
   last_time_ = time;
   ++steps_taken_;
@@ -199,7 +203,7 @@ void Stepper::check_time_step(double time_step, double time) const {
   }
 }
 
-const Vector& Stepper::recent_pressure(long long step) const {
+const SparseField& Stepper::recent_pressure(long long step) const {
   const long long slots = static_cast<long long>(recent_pressures_.size());
   return recent_pressures_[static_cast<std::size_t>(((step % slots) + slots) % slots)];
 }
@@ -209,7 +213,7 @@ std::size_t Stepper::last_cycle_size() const {
   return (period == 0 || steps_taken_ < ring_start_ + period + 1) ? 0 : period + 1;
 }
 
-const Vector& Stepper::last_cycle_pressure(std::size_t phase) const {
+const SparseField& Stepper::last_cycle_pressure(std::size_t phase) const {
   if (phase >= last_cycle_size()) {
     throw std::out_of_range("last_cycle_pressure: phase " + std::to_string(phase) +
                             " of a cycle of " + std::to_string(last_cycle_size()));
@@ -219,8 +223,8 @@ const Vector& Stepper::last_cycle_pressure(std::size_t phase) const {
   return recent_pressure(first + static_cast<long long>(phase));
 }
 
-std::vector<Vector> Stepper::take_last_cycle_pressures() {
-  std::vector<Vector> cycle;
+std::vector<SparseField> Stepper::take_last_cycle_pressures() {
+  std::vector<SparseField> cycle;
   const long long first = static_cast<long long>(steps_taken_) - 1 -
                           static_cast<long long>(options_.warm_start_period);
   const long long slots = static_cast<long long>(recent_pressures_.size());
@@ -229,7 +233,7 @@ std::vector<Vector> Stepper::take_last_cycle_pressures() {
     cycle.push_back(std::move(recent_pressures_[static_cast<std::size_t>(
         ((step % slots) + slots) % slots)]));
   }
-  for (Vector& slot : recent_pressures_) slot = Vector();
+  for (SparseField& slot : recent_pressures_) slot = SparseField();
   // The next steps start a new ring: no previous-cycle warm start until a
   // whole cycle has been stepped again.
   ring_start_ = steps_taken_;
@@ -240,12 +244,19 @@ std::vector<Vector> Stepper::take_last_cycle_pressures() {
 std::vector<Vector> Stepper::last_cycle_pressures() const {
   std::vector<Vector> cycle;
   for (std::size_t phase = 0; phase < last_cycle_size(); ++phase) {
-    cycle.push_back(last_cycle_pressure(phase));
+    cycle.push_back(last_cycle_pressure(phase).dense());
   }
   return cycle;
 }
 
 void Stepper::seed_warm_start(const std::vector<Vector>& cycle) {
+  std::vector<SparseField> sparse;
+  sparse.reserve(cycle.size());
+  for (const Vector& pressure : cycle) sparse.emplace_back(pressure);
+  seed_warm_start(std::move(sparse));
+}
+
+void Stepper::seed_warm_start(std::vector<SparseField> cycle) {
   const std::size_t period = options_.warm_start_period;
   if (period == 0) {
     throw std::invalid_argument("seed_warm_start needs warm_start_period > 0");
@@ -255,8 +266,10 @@ void Stepper::seed_warm_start(const std::vector<Vector>& cycle) {
                                 std::to_string(period + 1) + " pressures, got " +
                                 std::to_string(cycle.size()));
   }
-  for (const Vector& pressure : cycle) {
-    if (pressure.size() != heights_.size() || !pressure.allFinite()) {
+  for (const SparseField& pressure : cycle) {
+    const bool finite = std::all_of(pressure.values().begin(), pressure.values().end(),
+                                    [](double value) { return std::isfinite(value); });
+    if (pressure.size() != static_cast<std::size_t>(heights_.size()) || !finite) {
       throw std::invalid_argument(
           "seed_warm_start: every pressure must have N finite values");
     }
@@ -270,7 +283,7 @@ void Stepper::seed_warm_start(const std::vector<Vector>& cycle) {
   for (long long j = 0; j <= n_steps; ++j) {
     const long long slots = n_steps + 1;
     recent_pressures_[static_cast<std::size_t>((((j - n_steps) % slots) + slots) % slots)] =
-        cycle[static_cast<std::size_t>(j)];
+        std::move(cycle[static_cast<std::size_t>(j)]);
   }
   seeded_ = true;
 }

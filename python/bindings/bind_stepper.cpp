@@ -34,6 +34,24 @@ py::array_t<double> stack(const std::vector<Vector>& fields, py::ssize_t size) {
   }
   return out;
 }
+
+/// The stepper's last cycle of pressures as it keeps them (SparseField per
+/// phase), held by Python without a dense copy: State.cycle_pressures.
+struct PressureCycle {
+  std::vector<SparseField> phases;
+  py::ssize_t size = 0;  // points per field
+};
+
+py::array_t<double> dense_cycle(const PressureCycle& cycle) {
+  py::array_t<double> out({static_cast<py::ssize_t>(cycle.phases.size()), cycle.size});
+  Vector field;
+  for (std::size_t k = 0; k < cycle.phases.size(); ++k) {
+    cycle.phases[k].unpack(field);
+    std::copy(field.data(), field.data() + cycle.size,
+              out.mutable_data(static_cast<py::ssize_t>(k), 0));
+  }
+  return out;
+}
 }  // namespace
 
 void bind_stepper(py::module_& module) {
@@ -55,6 +73,53 @@ void bind_stepper(py::module_& module) {
       .def_readwrite("field_steps", &RunArrays::field_steps)
       .def_readwrite("pressure", &RunArrays::pressure)
       .def_readwrite("displacement", &RunArrays::displacement);
+
+  // Picklable, so that a State crosses to Dask workers and back.
+  py::class_<PressureCycle>(module, "PressureCycle")
+      .def_property_readonly("shape",
+                             [](const PressureCycle& cycle) {
+                               return py::make_tuple(cycle.phases.size(), cycle.size);
+                             })
+      .def("__len__", [](const PressureCycle& cycle) { return cycle.phases.size(); })
+      .def_property_readonly("nbytes",
+                             [](const PressureCycle& cycle) {
+                               std::size_t bytes = 0;
+                               for (const SparseField& field : cycle.phases) {
+                                 bytes += field.bytes();
+                               }
+                               return bytes;
+                             })
+      .def("dense", &dense_cycle)
+      .def(
+          "__array__",
+          [](const PressureCycle& cycle, const py::object& dtype, const py::object&) {
+            py::array_t<double> out = dense_cycle(cycle);
+            return dtype.is_none() ? py::object(out)
+                                   : py::object(out.attr("astype")(dtype));
+          },
+          py::arg("dtype") = py::none(), py::arg("copy") = py::none())
+      .def(py::pickle(
+          [](const PressureCycle& cycle) {
+            py::list masks, values;
+            for (const SparseField& field : cycle.phases) {
+              masks.append(py::array_t<std::uint64_t>(
+                  static_cast<py::ssize_t>(field.mask().size()), field.mask().data()));
+              values.append(py::array_t<double>(
+                  static_cast<py::ssize_t>(field.values().size()), field.values().data()));
+            }
+            return py::make_tuple(cycle.size, masks, values);
+          },
+          [](const py::tuple& state) {
+            PressureCycle cycle;
+            cycle.size = state[0].cast<py::ssize_t>();
+            const py::list masks = state[1], values = state[2];
+            for (std::size_t k = 0; k < masks.size(); ++k) {
+              cycle.phases.emplace_back(static_cast<std::size_t>(cycle.size),
+                                        masks[k].cast<std::vector<std::uint64_t>>(),
+                                        values[k].cast<std::vector<double>>());
+            }
+            return cycle;
+          }));
 
   py::class_<Stepper>(module, "Stepper")
       .def(py::init([](const Vector& heights, const std::vector<std::size_t>& shape,
@@ -102,41 +167,41 @@ void bind_stepper(py::module_& module) {
           py::arg("keep") = std::vector<std::size_t>{})
       .def("state", &Stepper::state)
       .def("set_state", &Stepper::set_state, py::arg("state"))
-      // Straight from the stepper's ring into numpy: a copy of the cycle in
-      // between would hold a third cycle of fields at the peak (issue 12).
       .def("last_cycle_pressures",
            [](const Stepper& stepper) {
-             const py::ssize_t rows = static_cast<py::ssize_t>(stepper.last_cycle_size());
-             const py::ssize_t size = static_cast<py::ssize_t>(stepper.kernel().size());
-             py::array_t<double> out({rows, size});
-             for (py::ssize_t k = 0; k < rows; ++k) {
-               const Vector& field = stepper.last_cycle_pressure(static_cast<std::size_t>(k));
-               std::copy(field.data(), field.data() + size, out.mutable_data(k, 0));
+             PressureCycle cycle;
+             cycle.size = static_cast<py::ssize_t>(stepper.kernel().size());
+             for (std::size_t k = 0; k < stepper.last_cycle_size(); ++k) {
+               cycle.phases.push_back(stepper.last_cycle_pressure(k));
              }
-             return out;
+             return dense_cycle(cycle);
            })
-      // The same, moved out of the stepper and freed field by field as numpy
-      // fills: the peak holds one cycle of fields plus one (issue 12, memory).
+      // Moved out of the stepper as it keeps them, sparse: no dense copy of a
+      // cycle at the peak (issue 12, memory).
       .def("take_last_cycle_pressures",
            [](Stepper& stepper) {
-             std::vector<Vector> cycle = stepper.take_last_cycle_pressures();
-             const py::ssize_t rows = static_cast<py::ssize_t>(cycle.size());
-             const py::ssize_t size = static_cast<py::ssize_t>(stepper.kernel().size());
-             py::array_t<double> out({rows, size});
-             for (py::ssize_t k = 0; k < rows; ++k) {
-               std::copy(cycle[k].data(), cycle[k].data() + size, out.mutable_data(k, 0));
-               cycle[k] = Vector();
-             }
-             return out;
+             return PressureCycle{stepper.take_last_cycle_pressures(),
+                                  static_cast<py::ssize_t>(stepper.kernel().size())};
            })
       .def(
           "seed_warm_start",
-          [](Stepper& stepper, const Eigen::MatrixXd& cycle) {
-            std::vector<Vector> rows;
-            for (Eigen::Index k = 0; k < cycle.rows(); ++k) {
-              rows.push_back(cycle.row(k).transpose());
+          [](Stepper& stepper, const PressureCycle& cycle) {
+            stepper.seed_warm_start(cycle.phases);  // a copy: the cycle may seed again
+          },
+          py::arg("cycle"))
+      .def(
+          "seed_warm_start",
+          [](Stepper& stepper,
+             const py::array_t<double, py::array::c_style | py::array::forcecast>& cycle) {
+            if (cycle.ndim() != 2) {
+              throw std::invalid_argument("seed_warm_start: cycle must be 2D (phases, N)");
             }
-            stepper.seed_warm_start(rows);
+            std::vector<SparseField> phases;
+            for (py::ssize_t k = 0; k < cycle.shape(0); ++k) {
+              phases.emplace_back(
+                  Eigen::Map<const Vector>(cycle.data(k, 0), cycle.shape(1)));
+            }
+            stepper.seed_warm_start(std::move(phases));
           },
           py::arg("cycle"))
       .def_property_readonly("pressure", &Stepper::pressure)

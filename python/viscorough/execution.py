@@ -222,65 +222,75 @@ def default_workers() -> int:
 # cycle, M Prony terms (M + 1 internal variables per point, the last pressure
 # included) and S Omega values evaluated:
 #
-#     A + B (n + 1) + C (M + 1) + D S (n + 1 + M + 1)
+#     A + B f S (n + 1) + C (M + 1) + D S (M + 1)
 #
-# D S (...): the steady State run_case keeps for every Omega it evaluates (the
-# pressures of its last cycle, n + 1 rows, and the internal variables) to start
-# the next Omega from; B (n + 1): the stepper's warm-start ring of the last
-# cycle's pressures and its copies out to Python; C (M + 1): the stepper's
-# internal variables and their copies; A: every other per-point array (heights,
-# pressure, gap, displacement, the CG and FFT work arrays, the profile).
+# A: every per-point array (heights, pressure, gap, displacement, the CG and
+# FFT work arrays, the profile); C (M + 1): the stepper's internal variables
+# and their copies; D S (M + 1): the internal variables of the steady State
+# run_case keeps for every Omega it evaluates, to start the next Omega from.
+# B f S (n + 1): the cycles of pressures, the stepper's warm-start ring and
+# those of the kept States (the last one is the ring, moved out). They are kept
+# sparse (the core's SparseField): 1/64 of a number per point plus one per
+# contact point, f = 1/64 + the contact fraction. The contact fraction is
+# bounded by the bearing fraction of the first case's heights at the deepest
+# separation, s~0 - |ds~| (a rigid indenter's interpenetration; elastic
+# deformation shrinks the contact): 0.38 against about 0.05 on the paper's
+# lines, 0.38 against 0.31 on its surfaces (256^2, s~ = 0.35); Gaussian heights
+# stand in for a synthetic geometry's, which is not made for this.
 # Measured: peak RSS of run_case in a fresh process (VmHWM less the VmRSS after a
 # warm-up case), at N = 8192 and 32768 points, the difference over the
-# difference of N; tiny_study's settings (the search off, but in the last),
-# re-measured after the State stopped holding a copy of the last cycle:
-#     n = 16, M = 1, S = 1:  108 numbers per point   n = 64, M = 1, S = 1:  217
-#     n = 16, M = 1, S = 3:  169                     n = 16, M = 8, S = 1:  123
-#     n = 32, M = 1, S = 3:  214                     n = 32, M = 1, S = 7:  356
-# (before: 106, 257, 157, 131, 242, 384). Repeated runs of the first line
-# scatter from 91 to 120 (the allocator keeps different amounts from run to
-# run and between environments; 91 in a fresh CI virtual environment, 107 to
-# 120 in three runs here). The first line's estimate, 112, lies inside that
-# scatter (0.93 to 1.23 times it); the others lie 7 % below to 15 % above
-# their values. A worker's own memory besides (about 11 MB not
-# shared with the forkserver, measured) is left out.
-# On a surface, N = nx ny and the same model is kept: measured the same way
-# between 128^2 and 256^2 points (M = 1), 89 numbers per point at n = 16,
-# S = 1; 234 at n = 64, S = 1; 143 at n = 16, S = 3; 239 to 250 at n = 32,
-# S = 3 (198 once: repeated runs scatter); 346 at n = 32, S = 7. The values
-# below lie 4 % below to 26 % above them (a least-squares fit of the 2D
-# numbers gives A = 52, B = 1.9, D = 0.99, near the 1D ones).
-# Re-measured with the balanced two-level preconditioner and the Galerkin
-# predictor of the stepper, the FFT preconditioner selected so that the
-# coarse space below stays out: 94, 190, 138, 117, 218, 359 numbers per point
-# for the six lines above (the first 76 in a fresh CI virtual environment); the
-# model lies 11 to 29 % above them here, kept so for surfaces (whose per-step
-# cost is higher) and for safety.
+# difference of N; tiny_study's settings (the search off, the FFT
+# preconditioner, 8 points per wavelength), with the sparse cycles:
+#     s~0 = 0.35: n = 16, S = 1:  62 numbers per point    n = 64, S = 1:  67
+#     s~0 = 0.05: n = 16, S = 1:  68    n = 64, S = 1:  79
+#                 n = 16, S = 3:  83    n = 32, S = 7:  142
+# against the model's 73, 95; 75, 103, 100, 217 (1.1 to 1.5 times them, the
+# bearing fraction's margin over the contact). Repeated runs of the same line
+# scatter by about 15 % (the allocator keeps different amounts from run to run
+# and between environments). Before the cycles were sparse (dense fields, and
+# a dense copy out to Python): 94 to 359 numbers per point on the same lines,
+# 1283 bytes per element on a surface at 1024^2. A worker's own memory besides
+# (about 11 MB not shared with the forkserver, measured) is left out.
+# On a surface, N = nx ny and the same model is kept (measured 61 numbers per
+# point for one cycle of 64 steps at 256^2, against the model's 95).
 # On a line the balanced preconditioner also keeps, once per case, its coarse
 # space: the matrix E = Z' K Z, its Cholesky factor and the copy LLT makes,
-# each at most 1024 x 1024 (kLineMaxCoarseSize) numbers; there is none beyond
-# 1024 patches, so it comes and goes with the patches a run meets (measured
-# with it, n = 16, M = 1, S = 1: 191.7 numbers per point from N = 8192 to
-# 32768, where it grows to its bound, 19 MB, and 94.7 from 32768 to 131072).
+# each at most 1024 x 1024 (kLineMaxCoarseSize) numbers; it comes and goes
+# with the patches a run meets (measured with it, n = 16, M = 1, S = 1: 191.7
+# numbers per point from N = 8192 to 32768, where it grows to its bound, 19 MB,
+# and 94.7 from 32768 to 131072).
 _NUMBERS_PER_POINT = 58  # A
-_PER_STEP = 1.6  # B
+_PER_CYCLE_FIELD = 1.2  # B
 _PER_INTERNAL_VARIABLE = 2.0  # C
 _PER_KEPT_STATE = 1.2  # D
 _LINE_COARSE_SPACE = 3 * 1024**2  # numbers, once per case on a line
 
 
+def _contact_fraction_bound(study: Study, geometry=None) -> float:
+    """An upper estimate of the contact fraction: the bearing fraction at the
+    deepest separation s~0 - |ds~|, of `geometry`'s heights (a file's) or of
+    Gaussian heights (a synthetic profile or surface, whose heights are near
+    Gaussian: 0.379 against 0.376 on tiny_study's line at s~ = 0.315)."""
+    deepest = study.law.s0 - abs(study.law.ds)  # in units of h_rms
+    if geometry is None:
+        return 0.5 * math.erfc(deepest / math.sqrt(2.0))
+    return float(np.mean(geometry.heights > deepest * geometry.h_rms))
+
+
 def case_memory(study: Study) -> Tuple[int, int]:
     """(bytes, grid points): the peak memory one case of `study` takes, and its
     grid size N (nx ny on a surface; the model and its measurements are above:
-    7 % below to 23 % above on a line, 4 % below to 26 % above on a surface).
+    1.1 to 1.5 times the measured peak on a line, 1.6 on a surface).
 
     S counts only the Omega values every case evaluates, the study's omega list
     and the search's coarse grid: each further evaluation of the search adds
-    about 8.8 (n + M + 2) N bytes, so a case may need more than this.
+    about 1.2 (f (n + 1) + M + 1) N numbers, so a case may need more than this.
     """
     points = study.geometry.grid_points  # N, or nx ny on a surface
-    if points is None:  # a file: its own grid
-        points = grid_of(study.make_geometry(0, 0)).points
+    geometry = None
+    if points is None:  # a file: its own grid and heights
+        geometry = study.make_geometry(0, 0)
+        points = grid_of(geometry).points
     steps = study.solver.steps_per_cycle
     internal = len(study.material.build().creep_coefficients) + 1
     evaluated = len(study.omega)
@@ -291,9 +301,11 @@ def case_memory(study: Study) -> Tuple[int, int]:
         grid = coarse_grid(study.search.omega_min, study.search.omega_max,
                            study.search.points_per_decade)
         evaluated = max(evaluated, grid.size)
-    per_point = (_NUMBERS_PER_POINT + _PER_STEP * (steps + 1)
+    field = 1.0 / 64.0 + _contact_fraction_bound(study, geometry)
+    per_point = (_NUMBERS_PER_POINT
+                 + _PER_CYCLE_FIELD * field * evaluated * (steps + 1)
                  + _PER_INTERNAL_VARIABLE * internal
-                 + _PER_KEPT_STATE * evaluated * (steps + 1 + internal))
+                 + _PER_KEPT_STATE * evaluated * internal)
     coarse = _LINE_COARSE_SPACE if study.geometry.DIMENSIONS == 1 else 0
     return int(math.ceil(8 * (per_point * points + coarse))), int(points)
 

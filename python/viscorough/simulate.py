@@ -211,14 +211,17 @@ class State:
     internal_state: N x (M + 1), the internal variables q_1..q_M and the last
     pressure (Pa, DESIGN.md section 3): everything the future depends on (N
     elements in the grid's C order: nx ny on a surface). cycle_pressures: the
-    pressures of the last cycle, phases 0..n ((n + 1) x N, Pa) when the run had a periodic grid of n = steps_per_cycle steps; a run
-    started from this state with the same steps_per_cycle warm-starts its first
-    cycle from them. None otherwise.
+    pressures of the last cycle, phases 0..n (Pa, shape (n + 1, N)) when the run
+    had a periodic grid of n = steps_per_cycle steps, kept sparse as the stepper
+    keeps them (a `_core.PressureCycle`: 1/8 byte per point plus 8 per contact
+    point and phase; `np.asarray` gives the dense array, and a dense array may
+    be put in its place); a run started from this state with the same
+    steps_per_cycle warm-starts its first cycle from them. None otherwise.
     """
 
     internal_state: np.ndarray
     separation: float
-    cycle_pressures: Optional[np.ndarray] = None
+    cycle_pressures: Union[None, "_core.PressureCycle", np.ndarray] = None
     steps_per_cycle: Optional[int] = None
 
 
@@ -554,15 +557,15 @@ class _Run:
             [times[record.field_steps.astype(int)] for times, record in chunks])
         final_state = None
         if options.history == "recursive":
-            # Moved out of the stepper, which is done (the run ends here): one
-            # cycle of fields at the peak instead of two (memory, issue 12).
+            # Moved out of the stepper, which is done (the run ends here), as it
+            # keeps them: no dense cycle of fields at the peak (memory, issue 12).
             cycle_pressures = (self.stepper.take_last_cycle_pressures()
                                if self.cycle_warm_start else None)
             final_state = State(
                 internal_state=self.stepper.state(),
                 separation=float(gather("separation")[-1]),
                 cycle_pressures=cycle_pressures if cycle_pressures is not None
-                and cycle_pressures.size else None,
+                and len(cycle_pressures) else None,
                 steps_per_cycle=self.grid.steps_per_cycle,
             )
         return Result(

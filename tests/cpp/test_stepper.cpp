@@ -19,6 +19,7 @@ using viscorough::Control;
 using viscorough::Material;
 using viscorough::Scheme;
 using viscorough::SolverOptions;
+using viscorough::SparseField;
 using viscorough::Start;
 using viscorough::Stepper;
 using viscorough::StepperOptions;
@@ -410,10 +411,10 @@ TEST(Stepper, TakingTheLastCycleMovesItOutAndRestartsTheRing) {
     }
     if (cycle == 1) {
       const std::vector<Vector> copied = taken.last_cycle_pressures();
-      const std::vector<Vector> moved = taken.take_last_cycle_pressures();
+      const std::vector<SparseField> moved = taken.take_last_cycle_pressures();
       ASSERT_EQ(moved.size(), static_cast<std::size_t>(steps_per_cycle + 1));
       for (std::size_t k = 0; k < moved.size(); ++k) {
-        EXPECT_EQ(moved[k], copied[k]) << "phase " << k;
+        EXPECT_EQ(moved[k].dense(), copied[k]) << "phase " << k;
       }
       EXPECT_EQ(taken.last_cycle_size(), 0u);  // the ring restarts
     }

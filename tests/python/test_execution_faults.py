@@ -7,6 +7,7 @@ them on purpose."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -173,9 +174,10 @@ def test_grid_too_large_for_memory_is_refused_before_anything_starts(
     assert points == 4 * 100_000_000 * 4  # rolloff * scales * points per wavelength
     path = tmp_path / "huge.zarr"
     started = time.perf_counter()
+    one, two = (re.escape(execution._size(k * needed)) for k in (1, 2))
     with pytest.raises(ExecutionError, match=r"not enough memory for this study: one "
                        r"case \(a grid of 1600000000 points, 16 steps per cycle\) "
-                       r"needs about 2\.\d+ TB, 4\.\d+ TB for 2 local workers at "
+                       rf"needs about {one}, {two} for 2 local workers at "
                        r"once, and .* is available .*profile\.scales") as raised:
         run_study(huge, path, workers=2, progress=False)
     assert time.perf_counter() - started < 5
@@ -184,7 +186,7 @@ def test_grid_too_large_for_memory_is_refused_before_anything_starts(
 
     # In this process too, and on a store made earlier (a resumed run).
     ResultStore.open(path, huge)
-    with pytest.raises(ExecutionError, match=r"one case .* needs about 2\.\d+ TB, "
+    with pytest.raises(ExecutionError, match=rf"one case .* needs about {one}, "
                                              r"and .* is available"):
         run_study(huge, path, serial=True, progress=False)
 
@@ -259,12 +261,12 @@ def test_case_memory_matches_the_measured_peak(tiny, tmp_path):
     measured = (large_peak - small_peak) / (large_points - small_points)
     estimated = (large - small) / (large_points - small_points)
     # Such measurements scatter between runs and environments (the allocator's
-    # retention; execution.py): 91 to 120 numbers per point before this
-    # session's predictor, now 94 here and 76 in a fresh CI virtual
-    # environment, against the model's 112 (1.19 and 1.48 times them). The
-    # model errs on the safe side by design (it refuses studies that would not
-    # fit); the bounds catch a model below the measurement, and one so far
-    # above it that it would refuse studies that fit.
+    # retention; execution.py): with the sparse cycles of pressures 62 and 63
+    # numbers per point here, against the model's 72 (1.15 times them; 91 to
+    # 120 before, dense, against 112). The model errs on the safe side by
+    # design (it refuses studies that would not fit; its bearing fraction
+    # bounds the contact fraction); the bounds catch a model below the
+    # measurement, and one so far above it that it would refuse studies that fit.
     assert 0.9 < estimated / measured < 1.6, (estimated, measured)
 
 

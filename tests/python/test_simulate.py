@@ -9,6 +9,7 @@ elastic E0 solution for the relaxed start at a constant separation.
 from __future__ import annotations
 
 import dataclasses
+import pickle
 
 import numpy as np
 import pytest
@@ -283,6 +284,35 @@ def test_final_state_continues_the_run(profile):
     assert later.iterations[1:].sum() <= 1.1 * whole.iterations[2 * STEPS + 1:].sum()
     assert later.iterations[1:].sum() < 0.75 * unseeded.iterations[1:].sum()
 
+
+
+def test_state_cycle_is_sparse_exact_and_picklable(profile):
+    # The cycle of pressures is kept sparse (issue 12, memory). Truths: its
+    # dense form is the stepper's own copy bit for bit, it holds 1/8 byte per
+    # point plus 8 per contact point and phase, and a State that went through
+    # pickle (a Dask worker's round trip) or was given the dense array instead
+    # continues the run exactly as the original does.
+    law = paper_law(profile)
+    material = paper_material()
+    state = vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=2,
+                        start="relaxed").final_state
+    cycle = state.cycle_pressures
+    dense = np.asarray(cycle)
+    assert dense.shape == cycle.shape == (STEPS + 1, profile.size) == (len(cycle),
+                                                                      profile.size)
+    assert np.all(dense >= 0) and 0 < np.count_nonzero(dense) < dense.size
+    words = -(-profile.size // 64)
+    assert cycle.nbytes == 8 * (len(cycle) * words + np.count_nonzero(dense))
+    assert cycle.nbytes < 0.5 * dense.nbytes  # 43 % of the points touch: 0.45
+    pickled = pickle.loads(pickle.dumps(state))
+    np.testing.assert_array_equal(np.asarray(pickled.cycle_pressures), dense)
+    runs = [vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=1,
+                        start=start)
+            for start in (state, pickled, dataclasses.replace(state,
+                                                              cycle_pressures=dense))]
+    for other in runs[1:]:
+        np.testing.assert_array_equal(other.load, runs[0].load)
+        np.testing.assert_array_equal(other.iterations, runs[0].iterations)
 
 def test_start_from_a_steady_state_is_steady_at_once(profile):
     law = paper_law(profile, 30.0)

@@ -9,6 +9,7 @@
 #include "viscorough/history.hpp"
 #include "viscorough/kernel.hpp"
 #include "viscorough/material.hpp"
+#include "viscorough/sparse_field.hpp"
 
 namespace viscorough {
 
@@ -29,7 +30,8 @@ struct StepperOptions {
   /// periodic). Then, from the second cycle on, each step alpha is warm-started
   /// from the previous cycle: p^(alpha-1) + (p^(alpha-n) - p^(alpha-n-1)), exact
   /// in the steady state, instead of the linear extrapolation in time. Costs
-  /// n + 1 fields.
+  /// n + 1 fields, each kept sparse (SparseField: 1/8 byte per point plus 8
+  /// per contact point).
   std::size_t warm_start_period = 0;
 };
 
@@ -87,16 +89,18 @@ class Stepper {
   /// fields: phases 0..n); empty before a full period has been stepped.
   std::vector<Vector> last_cycle_pressures() const;
   /// Number of pressures last_cycle_pressures() gives (0 or warm_start_period + 1),
-  /// and the one of `phase` (0 the oldest) without copying the cycle.
+  /// and the one of `phase` (0 the oldest) as it is kept, without copying the cycle.
   std::size_t last_cycle_size() const;
-  const Vector& last_cycle_pressure(std::size_t phase) const;
-  /// last_cycle_pressures() moved out of the stepper, without a copy; the
+  const SparseField& last_cycle_pressure(std::size_t phase) const;
+  /// The last cycle moved out of the stepper as it is kept, without a copy; the
   /// steps after it warm-start by extrapolation until a cycle has passed.
-  std::vector<Vector> take_last_cycle_pressures();
-  /// Take `cycle` (phases 0..n, as last_cycle_pressures() gives) as the previous
-  /// cycle for the previous-cycle warm start of the steps to come, e.g. the
-  /// steady cycle of a neighbouring frequency. Call after reset() / set_state().
+  std::vector<SparseField> take_last_cycle_pressures();
+  /// Take `cycle` (phases 0..n, as last_cycle_pressures() or
+  /// take_last_cycle_pressures() give) as the previous cycle for the
+  /// previous-cycle warm start of the steps to come, e.g. the steady cycle of a
+  /// neighbouring frequency. Call after reset() / set_state().
   void seed_warm_start(const std::vector<Vector>& cycle);
+  void seed_warm_start(std::vector<SparseField> cycle);
 
   const Vector& pressure() const { return solution_.pressure; }
   /// u = G * w (m, zero mean, positive into the solid) at the last step.
@@ -124,10 +128,11 @@ class Stepper {
   /// face of the linear extrapolation `linear`. False if it cannot be formed.
   bool galerkin_predictor(double compliance, double separation, const Vector& linear);
   void remember_step(double compliance);
-  std::vector<Vector> recent_pressures_;  // step k in slot k mod (period + 1)
+  std::vector<SparseField> recent_pressures_;  // step k in slot k mod (period + 1)
   bool seeded_ = false;                   // slots of steps -n..0 hold a seed cycle
   std::size_t ring_start_ = 0;            // first step whose pressure is in the ring
-  const Vector& recent_pressure(long long step) const;
+  const SparseField& recent_pressure(long long step) const;
+  Vector same_phase_, before_same_phase_;  // the ring's two fields a step reads
   void check_time_step(double time_step, double time) const;
   double last_time_ = 0.0, last_time_step_ = 0.0;
   std::size_t steps_taken_ = 0;
