@@ -1244,6 +1244,20 @@ def surface_memory(report, vr, scales, mode):
           f"{record['cycle']:.1f} iters/step", flush=True)
 
 
+def surface_memory_section(report, vr, sides):
+    """The memory of one cycle alone, at the given grid sides (32 per scale)."""
+    print(f"\nSurfaces: memory of one cycle ({STEPS_PER_CYCLE + 1} steps) from the "
+          "virgin body in a fresh process (peak resident set, VmHWM), vr.simulate",
+          flush=True)
+    side_per_scale = ROLLOFF * DEFAULT_POINTS_PER_WAVELENGTH
+    for side in sides:
+        if side % side_per_scale:
+            raise SystemExit(f"--memory-sides: each side must be a multiple of "
+                             f"{side_per_scale}, got {side}")
+        surface_memory(report, vr, side // side_per_scale, "simulate")
+    surface_summary(report)
+
+
 def surface_section(report, vr, tm):
     surface_elastic_section(report, vr, tm)
     # Tamaas: ~0.2 s a step at 256^2 and ~1.9 s at 512^2 here.
@@ -1332,15 +1346,20 @@ def surface_summary(report):
             large["n"] ** 2 - small["n"] ** 2)
         base = small["after"] - per_element * small["n"] ** 2
         predicted = base + per_element * 2048**2
-        ring = (STEPS_PER_CYCLE + 1) * 8  # bytes: one cycle of pressures
         print("\nMemory, one cycle by vr.simulate: "
               f"{small['after'] / 2**20:.0f} MiB at "
               f"{small['n']}^2, {large['after'] / 2**20:.0f} MiB at {large['n']}^2: "
               f"{per_element:.0f} bytes per element over {base / 2**20:.0f} MiB; "
-              f"2048^2 predicted {predicted / 2**30:.2f} GiB (goal <= 4 GB: "
-              f"{'met' if predicted <= 4e9 else 'not met'}, predicted)")
-        print(f"  a cycle of pressures ({STEPS_PER_CYCLE + 1} fields, the "
-              f"previous-cycle warm start) is {ring} bytes per element")
+              f"2048^2 predicted {predicted / 2**30:.2f} GiB")
+        if runs[-1] >= 2048:
+            print(f"  measured at {large['n']}^2: {large['after'] / 1e9:.2f} GB "
+                  f"(goal <= 4 GB: {'met' if large['after'] <= 4e9 else 'not met'})")
+        else:
+            print(f"  (goal <= 4 GB at 2048^2: "
+                  f"{'met' if predicted <= 4e9 else 'not met'}, predicted)")
+        print(f"  the cycle of pressures ({STEPS_PER_CYCLE + 1} fields, the "
+              "previous-cycle warm start) is kept sparse: 1/8 byte per element "
+              "plus 8 per contact element and field")
         for (mode, points), record in sorted(memory.items()):
             if mode == "stepper":
                 print(f"  the core Stepper alone at {points}^2: "
@@ -1488,6 +1507,14 @@ def main(argv=None) -> int:
         action="store_true",
         help="the areal (2D) section of issue 12 instead of the 1D one (~8 min)",
     )
+    parser.add_argument(
+        "--memory-sides",
+        type=int,
+        nargs="+",
+        metavar="SIDE",
+        help="with --surface: only the memory of one cycle, at these grid sides "
+             "(256, 512, ... 2048; 2048 takes about 20 min)",
+    )
     parser.add_argument("--skip-tamaas", action="store_true")
     parser.add_argument("--skip-contactmechanics", action="store_true")
     parser.add_argument(
@@ -1548,7 +1575,10 @@ def main(argv=None) -> int:
               f"surfaces: vr.self_affine_surface(h_rms={H_RMS:g} m, m2={M2:g} (full "
               f"gradient), H={HURST}, rolloff={ROLLOFF}, seed={SEED}); lambda = "
               f"{refined.size[0]:.6g} m at |k| <= {ROLLOFF * SURFACE_SCALES}")
-        surface_section(report, vr, tm)
+        if args.memory_sides:
+            surface_memory_section(report, vr, args.memory_sides)
+        else:
+            surface_section(report, vr, tm)
         return 0
     print(
         f"tolerance {TOLERANCE:g}; profile h_rms={H_RMS:g} m, m2={M2:g}, H={HURST}, "
