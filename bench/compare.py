@@ -1515,6 +1515,14 @@ def main(argv=None) -> int:
         help="with --surface: only the memory of one cycle, at these grid sides "
              "(256, 512, ... 2048; 2048 takes about 20 min)",
     )
+    parser.add_argument(
+        "--viscoelastic-only",
+        type=int,
+        nargs="+",
+        metavar="N",
+        help="only the 1D viscoelastic section (separation and load control), at "
+             "these grid sizes (e.g. 65536 for issue 15's iteration counts)",
+    )
     parser.add_argument("--skip-tamaas", action="store_true")
     parser.add_argument("--skip-contactmechanics", action="store_true")
     parser.add_argument(
@@ -1587,6 +1595,12 @@ def main(argv=None) -> int:
     )
 
     quick = args.quick
+    if args.viscoelastic_only:
+        for points in args.viscoelastic_only:
+            viscoelastic_section(report, core, tm, points, 1, load_control=True,
+                                 repeats=1 if quick else 3)
+        summary(report)
+        return 0
     elastic_sizes = [4096] if quick else [4096, 16384]
     viscoelastic_sizes = [4096] if quick else [4096, 16384]
     elastic_section(

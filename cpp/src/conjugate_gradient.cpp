@@ -264,6 +264,10 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   }
   scale_to_load(target_sum, p);
   exact_unshifted_gap(heights, compliance, p);
+  if (warm_start_solves_load(heights, solution)) {
+    p *= target_sum / p.sum();
+    return;
+  }
   double weight_sum = 0.0;  // 1'M 1 on the face
   bool new_face = true;
   Direction pending = Direction::restart;
@@ -332,6 +336,41 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   solution.separation = separation;
   solution.iterations = iteration;
   solution.residual = scaled_residual;
+}
+
+// A warm start that already solves the step (most steps of a steady cycle) is
+// recognised with the Euclidean multiplier, s = -mean of c G p - h on the face,
+// before the face's weights M 1 and the M-metric multiplier cost two
+// preconditioner applications (with the balanced preconditioner, four FFT
+// pairs: a steady load-controlled step took three times a separation-
+// controlled one, issue 15). Any s for which the KKT residual is below tol
+// makes the pressure a solution; the M-metric one is needed only to iterate.
+bool ConjugateGradientSolver::warm_start_solves_load(const Vector& heights,
+                                                     ContactSolution& solution) {
+  const Vector& p = solution.pressure;
+  double face_sum = 0.0;
+  Eigen::Index face_size = 0;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    free_[i] = p[i] > 0.0;
+    if (free_[i]) {
+      face_sum += unshifted_gap_[i];
+      ++face_size;
+    }
+  }
+  if (face_size == 0) return false;
+  const double separation = -face_sum / static_cast<double>(face_size);
+  solution.gap = unshifted_gap_.array() + separation;
+  double free_norm2 = 0.0;
+  const double chopped_norm2 = gradient_norms(solution, free_norm2);
+  double scaled_residual =
+      std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(p.size()));
+  const double scale = gap_scale(heights, separation);
+  if (scale > 0.0) scaled_residual /= scale;
+  if (!(scaled_residual <= options_.tol)) return false;
+  solution.separation = separation;
+  solution.iterations = 0;
+  solution.residual = scaled_residual;
+  return true;
 }
 
 void ConjugateGradientSolver::scale_to_load(double target_sum, Vector& pressure) {

@@ -143,6 +143,10 @@ class ConjugateGradientSolver final : public ContactSolver {
   /// unshifted_gap_ = c G p - h, the gap without s.
   void exact_unshifted_gap(const Vector& heights, double compliance,
                            const Vector& pressure);
+  /// Whether the pressure already solves the load-controlled step (with the
+  /// face's mean gap as the multiplier); if so, sets the gap, separation,
+  /// residual and no iterations. Marks the face {p > 0} in free_.
+  bool warm_start_solves_load(const Vector& heights, ContactSolution& solution);
   /// Marks the face {p > 0} in free_, face_weights_ = M 1 there; returns 1'M 1.
   double build_face_weights(double compliance, const Vector& pressure);
   /// The multiplier s = -1'M r / 1'M 1 of the load, r = unshifted_gap_ on the
