@@ -38,6 +38,32 @@ void for_each_piece(const Cluster& cluster, Eigen::Index columns, Visit visit) {
   }
 }
 
+// Groups of consecutive clusters (in the order of find_clusters: along the
+// line) with about equal numbers of elements, at most max_groups of them:
+// cluster a goes to group floor(elements before a x max_groups / all elements),
+// groups left empty by a large cluster are skipped. Returns the group of each
+// cluster, numbered from 0; each cluster its own group if there are no more
+// than max_groups.
+std::vector<Eigen::Index> group_clusters(const std::vector<Cluster>& clusters,
+                                         std::size_t max_groups) {
+  std::vector<Eigen::Index> group(clusters.size());
+  if (clusters.size() <= max_groups) {
+    std::iota(group.begin(), group.end(), Eigen::Index(0));
+    return group;
+  }
+  Eigen::Index elements = 0;
+  for (const Cluster& cluster : clusters) elements += cluster.size;
+  const Eigen::Index groups = static_cast<Eigen::Index>(max_groups);
+  Eigen::Index before = 0, last_key = -1, current = -1;
+  for (std::size_t a = 0; a < clusters.size(); ++a) {
+    const Eigen::Index key = before * groups / elements;
+    if (key != last_key) ++current, last_key = key;
+    group[a] = current;
+    before += clusters[a].size;
+  }
+  return group;
+}
+
 }  // namespace
 
 std::vector<Cluster> find_clusters(const std::vector<char>& mask, const Grid& grid) {
@@ -112,10 +138,12 @@ ClusterPreconditioner::ClusterPreconditioner(const Kernel& kernel)
 
 ClusterPreconditioner::ClusterPreconditioner(const Kernel& kernel,
                                              Eigen::Index max_local_size,
-                                             std::size_t max_coarse_size)
+                                             std::size_t max_coarse_size,
+                                             double max_aggregated_face_change)
     : kernel_(kernel),
       max_local_size_(max_local_size),
       max_coarse_size_(max_coarse_size),
+      max_aggregated_face_change_(max_aggregated_face_change),
       rows_(static_cast<Eigen::Index>(kernel.grid().rows())),
       columns_(static_cast<Eigen::Index>(kernel.grid().columns())) {
   const Eigen::Index n = static_cast<Eigen::Index>(kernel.size());
@@ -211,6 +239,18 @@ void ClusterPreconditioner::update(const std::vector<char>& free, double complia
   std::vector<Cluster> clusters = find_clusters(free, kernel_.grid());
   if (clusters == clusters_ && compliance == compliance_) return;
   ++rebuilds_;
+  // The share of the free set that changed since the last rebuild (1 at the
+  // first), for the aggregated coarse space.
+  std::size_t changed = 0, free_count = 0;
+  previous_free_.resize(free.size(), 0);
+  for (std::size_t i = 0; i < free.size(); ++i) {
+    changed += (free[i] != 0) != (previous_free_[i] != 0);
+    free_count += free[i] != 0;
+  }
+  previous_free_ = free;
+  face_change_ = free_count > 0
+                     ? static_cast<double>(changed) / static_cast<double>(free_count)
+                     : 1.0;
   clusters_.swap(clusters);
   const bool same_compliance = compliance == compliance_;
   compliance_ = compliance;
@@ -254,34 +294,51 @@ void ClusterPreconditioner::factor_clusters() {
 }
 
 void ClusterPreconditioner::update_coarse_space(bool same_compliance) {
-  // Coarse space: one indicator per cluster, E_ab = c sum_{i in a, j in b} g(i - j).
-  // Entries between clusters that did not change are kept, so a face change
-  // costs O(changed x clusters) block sums. Past max_coarse_size clusters the
-  // O(clusters^2) assembly and O(clusters^3) factorisation would outweigh the
-  // iterations saved: no coarse space then.
-  const Eigen::Index count = static_cast<Eigen::Index>(clusters_.size());
+  // Coarse space: one indicator per group of clusters, E_AB = c sum_{i in A,
+  // j in B} g(i - j); each cluster its own group up to max_coarse_size
+  // clusters, beyond that groups of consecutive clusters (group_clusters), so
+  // that E stays at most max_coarse_size^2. Entries between groups that did
+  // not change are kept, so a face change costs O(changed x runs) block sums.
+  // The groups are used only on a face that moved by at most
+  // max_aggregated_face_change since the last rebuild: on a face still far
+  // from the solution (a cold start, where a proportioning step lets in every
+  // interpenetrating point) the balanced step solves the groups' levels
+  // exactly as if the whole face carried load, and the projected step then
+  // takes the face from 42000 points to 130 and back, then to none and round
+  // again (a cold solve at N = 2^16 with groups while above 1024 patches had a
+  // residual of 1.9 after 200 iterations; with the gate it takes 50).
+  coarse_ok_ = false;
+  coarse_supports_.clear();
+  if (clusters_.empty() || max_coarse_size_ == 0 ||
+      (clusters_.size() > max_coarse_size_ &&
+       face_change_ > max_aggregated_face_change_)) {
+    coarse_matrix_.resize(0, 0);
+    factored_supports_.clear();
+    return;
+  }
+  const std::vector<Eigen::Index> group = group_clusters(clusters_, max_coarse_size_);
+  const Eigen::Index count = group.back() + 1;
+  coarse_supports_.resize(static_cast<std::size_t>(count));
+  for (std::size_t a = 0; a < clusters_.size(); ++a) {
+    std::vector<Run>& support = coarse_supports_[static_cast<std::size_t>(group[a])];
+    support.insert(support.end(), clusters_[a].runs.begin(), clusters_[a].runs.end());
+  }
   // The coarse matrix is refactored at every change of the clusters: the
   // balanced form needs E = Z' K Z of the current clusters (Q K is then a
   // projection). Keeping an older factor while the clusters moved by an eighth
   // of their size, as the additive form did, took the first cycle of the base
   // case from 7.3 to 8.9 iterations per step (N = 4096; N = 16384: 8.5 to
   // 11.4, 376 to 435 ms) and the steady step from 115 to 129 us.
-  coarse_ok_ = false;
-  if (count == 0 || static_cast<std::size_t>(count) > max_coarse_size_) {
-    coarse_matrix_.resize(0, 0);
-    factored_clusters_.clear();
-    return;
-  }
   std::map<std::vector<Run>, Eigen::Index> old_index;
   if (same_compliance &&
-      coarse_matrix_.rows() == static_cast<Eigen::Index>(factored_clusters_.size())) {
-    for (std::size_t a = 0; a < factored_clusters_.size(); ++a) {
-      old_index[factored_clusters_[a].runs] = static_cast<Eigen::Index>(a);
+      coarse_matrix_.rows() == static_cast<Eigen::Index>(factored_supports_.size())) {
+    for (std::size_t a = 0; a < factored_supports_.size(); ++a) {
+      old_index[factored_supports_[a]] = static_cast<Eigen::Index>(a);
     }
   }
   std::vector<Eigen::Index> previous_row(static_cast<std::size_t>(count), -1);
   for (Eigen::Index a = 0; a < count; ++a) {
-    const auto found = old_index.find(clusters_[a].runs);
+    const auto found = old_index.find(coarse_supports_[a]);
     if (found != old_index.end()) previous_row[a] = found->second;
   }
   Eigen::MatrixXd coarse(count, count);
@@ -292,8 +349,8 @@ void ClusterPreconditioner::update_coarse_space(bool same_compliance) {
         entry = coarse_matrix_(previous_row[a], previous_row[b]);
       } else {
         double sum = 0.0;
-        for (const Run& to : clusters_[a].runs) {
-          for (const Run& from : clusters_[b].runs) sum += block_sum(to, from);
+        for (const Run& to : coarse_supports_[a]) {
+          for (const Run& from : coarse_supports_[b]) sum += block_sum(to, from);
         }
         entry = compliance_ * sum;
       }
@@ -303,7 +360,7 @@ void ClusterPreconditioner::update_coarse_space(bool same_compliance) {
   coarse_matrix_.swap(coarse);
   coarse_.compute(coarse_matrix_);
   coarse_ok_ = coarse_.info() == Eigen::Success;
-  factored_clusters_ = clusters_;
+  factored_supports_ = coarse_supports_;
   coarse_rhs_.resize(count);
 }
 
@@ -341,12 +398,14 @@ void ClusterPreconditioner::apply(const Vector& in, Vector& out) {
 }
 
 void ClusterPreconditioner::coarse_levels(const Vector& in, Vector& levels) {
-  for (std::size_t a = 0; a < clusters_.size(); ++a) {
+  for (std::size_t a = 0; a < coarse_supports_.size(); ++a) {
     double sum = 0.0;
-    for_each_piece(clusters_[a], columns_,
-                   [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
-                     sum += in.segment(first, count).sum();
-                   });
+    for (const Run& run : coarse_supports_[a]) {
+      for_each_piece(run, columns_, 0,
+                     [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
+                       sum += in.segment(first, count).sum();
+                     });
+    }
     coarse_rhs_[static_cast<Eigen::Index>(a)] = sum;
   }
   levels = coarse_.solve(coarse_rhs_);
@@ -358,12 +417,14 @@ void ClusterPreconditioner::spread_levels(const Vector& levels, Vector& field) {
 }
 
 void ClusterPreconditioner::add_levels(const Vector& levels, Vector& out) const {
-  for (std::size_t a = 0; a < clusters_.size(); ++a) {
+  for (std::size_t a = 0; a < coarse_supports_.size(); ++a) {
     const double level = levels[static_cast<Eigen::Index>(a)];
-    for_each_piece(clusters_[a], columns_,
-                   [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
-                     out.segment(first, count).array() += level;
-                   });
+    for (const Run& run : coarse_supports_[a]) {
+      for_each_piece(run, columns_, 0,
+                     [&](Eigen::Index first, Eigen::Index, Eigen::Index count) {
+                       out.segment(first, count).array() += level;
+                     });
+    }
   }
 }
 

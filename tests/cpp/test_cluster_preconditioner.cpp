@@ -3,10 +3,12 @@
 // that CG relies on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "viscorough/cluster_preconditioner.hpp"
+#include "test_support.hpp"
 
 namespace {
 
@@ -154,18 +156,29 @@ TEST(ClusterPreconditioner, LocalSolvesEqualEachClustersOwnDenseSolveOnASurface)
 }
 
 // CG needs M symmetric positive definite on the free set, zero outside it.
-void expect_symmetric_positive_definite(const Grid& grid, std::size_t long_start) {
+void expect_symmetric_positive_definite(
+    const Grid& grid, std::size_t long_start,
+    std::size_t max_coarse = ClusterPreconditioner::kLineMaxCoarseSize) {
   const Kernel kernel(grid, 0.5);
   const std::size_t n = grid.points();
   for (Eigen::Index max_local : {Eigen::Index(4), Eigen::Index(128)}) {
     // max_local = 4 sends the larger clusters to the FFT branch.
-    ClusterPreconditioner preconditioner(kernel, max_local);
+    ClusterPreconditioner preconditioner(kernel, max_local, max_coarse,
+                                         /*max_aggregated_face_change=*/1.0);
     std::mt19937 random(11);
     std::vector<char> free(n, 0);
     for (std::size_t i = 0; i < n; ++i) free[i] = (random() % 3 == 0) ? 1 : 0;
     for (std::size_t i = long_start; i < long_start + 40; ++i) free[i] = 1;  // a long run
     preconditioner.update(free, 1e-6);
     ASSERT_EQ(preconditioner.rebuilds(), 1u);
+    // One vector a cluster, or at most max_coarse groups (fewer where a long
+    // cluster fills more than its share of contact points).
+    if (preconditioner.cluster_count() <= max_coarse) {
+      EXPECT_EQ(preconditioner.coarse_size(), preconditioner.cluster_count());
+    } else {
+      EXPECT_LE(preconditioner.coarse_size(), max_coarse);
+      EXPECT_GT(preconditioner.coarse_size(), max_coarse / 2);
+    }
     preconditioner.update(free, 1e-6);
     EXPECT_EQ(preconditioner.rebuilds(), 1u);  // unchanged: no rebuild
     std::normal_distribution<double> normal;
@@ -199,6 +212,8 @@ void expect_symmetric_positive_definite(const Grid& grid, std::size_t long_start
 
 TEST(ClusterPreconditioner, IsSymmetricPositiveDefiniteOnTheFreeSetOfALine) {
   expect_symmetric_positive_definite(Grid::line(1024, 0.01), 100);
+  // About 230 clusters in 16 groups: the aggregated coarse space.
+  expect_symmetric_positive_definite(Grid::line(1024, 0.01), 100, 16);
 }
 
 // A third of a 32 x 40 surface free at random: clusters of every shape, many
@@ -222,3 +237,156 @@ TEST(ClusterPreconditioner, IsSymmetricPositiveDefiniteOnTheFreeSetOfASurface) {
 }
 
 }  // namespace
+
+// Many patches on a line: `count` runs of 1 to 12 points at random places
+// (neighbours may touch and merge).
+std::vector<char> many_patches(std::size_t n, std::size_t count, unsigned seed) {
+  std::mt19937 random(seed);
+  std::vector<char> free(n, 0);
+  for (std::size_t patch = 0; patch < count; ++patch) {
+    const std::size_t start = random() % n, length = 1 + random() % 12;
+    for (std::size_t k = 0; k < length; ++k) free[(start + k) % n] = 1;
+  }
+  return free;
+}
+
+// out = K in on the free set, K = c [G]_FF.
+void apply_free(const Kernel& kernel, const std::vector<char>& free, double compliance,
+                const Vector& in, Vector& out) {
+  kernel.apply(in, out);
+  for (Eigen::Index i = 0; i < out.size(); ++i) out[i] = free[i] ? compliance * out[i] : 0.0;
+}
+
+// The balanced form makes the coarse residual vanish: Z' K M r = Z' r for
+// every r, if and only if E = Z' K Z. This checks the group coarse matrix
+// assembled from block sums against the kernel applied by FFT.
+TEST(ClusterPreconditioner, AggregatedCoarseSpaceBalancesTheCoarseResidual) {
+  const std::size_t n = 8192;
+  const double compliance = 2e-7;
+  const Kernel kernel(n, 0.08, 0.5);
+  const std::vector<char> free = many_patches(n, 300, 3);
+  ClusterPreconditioner preconditioner(kernel, 256, /*max_coarse_size=*/20,
+                                       /*max_aggregated_face_change=*/1.0);
+  preconditioner.update(free, compliance);
+  ASSERT_GT(preconditioner.cluster_count(), 200u);
+  ASSERT_TRUE(preconditioner.has_coarse_space());
+  ASSERT_EQ(preconditioner.coarse_size(), 20u);
+  std::mt19937 random(9);
+  std::normal_distribution<double> normal;
+  Vector r = Vector::Zero(n), mr(n), kmr(n);
+  for (std::size_t i = 0; i < n; ++i) r[i] = free[i] ? normal(random) : 0.0;
+  preconditioner.apply(r, mr);
+  apply_free(kernel, free, compliance, mr, kmr);
+  const Eigen::Index columns = static_cast<Eigen::Index>(n);
+  double worst = 0.0;
+  std::size_t covered = 0;
+  for (const std::vector<ElementRun>& support : preconditioner.coarse_supports()) {
+    double sum_r = 0.0, sum_kmr = 0.0, scale = 0.0;
+    for (const ElementRun& run : support) {
+      for (Eigen::Index k = 0; k < run.length; ++k) {
+        const Eigen::Index i = (run.start + k) % columns;
+        sum_r += r[i], sum_kmr += kmr[i], scale += std::abs(r[i]);
+        ++covered;
+      }
+    }
+    worst = std::max(worst, std::abs(sum_kmr - sum_r) / scale);
+  }
+  EXPECT_EQ(covered, static_cast<std::size_t>(std::count(free.begin(), free.end(), 1)));
+  viscorough_test::report("coarse residual defect", worst);
+  EXPECT_LT(worst, 1e-9);
+}
+
+// Preconditioned CG for K x = b on the free set; returns the iterations to a
+// relative residual `tol`.
+int preconditioned_cg(const Kernel& kernel, const std::vector<char>& free,
+                      double compliance, ClusterPreconditioner& preconditioner,
+                      const Vector& b, double tol, Vector& x) {
+  const Eigen::Index n = b.size();
+  x = Vector::Zero(n);
+  Vector r = b, z(n), d(n), kd(n);
+  preconditioner.apply(r, z);
+  d = z;
+  double rz = r.dot(z);
+  for (int iteration = 1; iteration <= 2000; ++iteration) {
+    apply_free(kernel, free, compliance, d, kd);
+    const double step = rz / d.dot(kd);
+    x += step * d;
+    r -= step * kd;
+    if (r.norm() <= tol * b.norm()) return iteration;
+    preconditioner.apply(r, z);
+    const double next_rz = r.dot(z);
+    d = z + (next_rz / rz) * d;
+    rz = next_rz;
+  }
+  return -1;
+}
+
+// A right-hand side on the free set: the gap of a rigid punch, 1 on F.
+Vector free_ones(const std::vector<char>& free) {
+  Vector b(static_cast<Eigen::Index>(free.size()));
+  for (std::size_t i = 0; i < free.size(); ++i) b[i] = free[i] ? 1.0 : 0.0;
+  return b;
+}
+
+// With the groups' coarse space the CG converges to the dense Cholesky
+// solution of c [G]_FF x = b.
+TEST(ClusterPreconditioner, AggregatedCoarseSpaceSolvesLikeTheDenseReference) {
+  const std::size_t n = 2048;
+  const double compliance = 2e-7;
+  const Kernel kernel(n, 0.02, 0.5);
+  const std::vector<char> free = many_patches(n, 120, 4);
+  ClusterPreconditioner preconditioner(kernel, 256, /*max_coarse_size=*/12,
+                                       /*max_aggregated_face_change=*/1.0);
+  preconditioner.update(free, compliance);
+  ASSERT_GT(preconditioner.cluster_count(), 60u);
+  ASSERT_EQ(preconditioner.coarse_size(), 12u);
+  viscorough::IndexList indices;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (free[i]) indices.push_back(static_cast<Eigen::Index>(i));
+  }
+  const Vector b = free_ones(free);
+  const Vector dense = (compliance * kernel.dense(indices))
+                           .llt()
+                           .solve(Vector::Ones(static_cast<Eigen::Index>(indices.size())));
+  Vector x;
+  ASSERT_GT(preconditioned_cg(kernel, free, compliance, preconditioner, b, 1e-12, x), 0);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    worst = std::max(worst, std::abs(x[indices[k]] - dense[k]));
+  }
+  worst /= dense.cwiseAbs().maxCoeff();
+  viscorough_test::report("aggregated PCG against dense", worst);
+  EXPECT_LT(worst, 1e-8);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!free[i]) {
+      EXPECT_EQ(x[i], 0.0);
+    }
+  }
+}
+
+// The groups lower the iterations against the local solves alone, on a line
+// with a few hundred patches. Measured to 1e-10: 86 iterations with local
+// solves alone, 42 with 32 groups, 11 with one level per patch; the bound
+// 3/4 leaves room for a change of seed.
+TEST(ClusterPreconditioner, AggregatedCoarseSpaceLowersTheIterations) {
+  const std::size_t n = 16384;
+  const double compliance = 2e-7;
+  const Kernel kernel(n, 0.16, 0.5);
+  const std::vector<char> free = many_patches(n, 600, 8);
+  const Vector b = free_ones(free);
+  auto iterations = [&](std::size_t max_coarse) {
+    ClusterPreconditioner preconditioner(kernel, 256, max_coarse, 1.0);
+    preconditioner.update(free, compliance);
+    Vector x;
+    return preconditioned_cg(kernel, free, compliance, preconditioner, b, 1e-10, x);
+  };
+  const int local = iterations(0), groups = iterations(32), full = iterations(1024);
+  viscorough_test::report("PCG iterations, local solves alone", local);
+  viscorough_test::report("PCG iterations, 32 groups", groups);
+  viscorough_test::report("PCG iterations, one level per patch", full);
+  ASSERT_GT(local, 0);
+  ASSERT_GT(groups, 0);
+  ASSERT_GT(full, 0);
+  EXPECT_LT(4 * groups, 3 * local);
+  EXPECT_LT(full, groups);
+}

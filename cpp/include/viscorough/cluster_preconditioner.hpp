@@ -48,7 +48,9 @@ std::vector<Cluster> find_clusters(const std::vector<char>& mask, const Grid& gr
 /// (Vollebregt, J. Comput. Phys. 2014, doi:10.1016/j.jcp.2014.01.028), and a
 /// coarse space Z of cluster indicators for the long-range coupling of the
 /// clusters through the kernel (up to `max_coarse_size` clusters; beyond,
-/// local solves only).
+/// indicators of at most `max_coarse_size` groups of consecutive clusters, on
+/// faces that moved by at most `max_aggregated_face_change` since the last
+/// rebuild, local solves only on the others).
 class ClusterPreconditioner {
  public:
   // max_local_size: clusters larger than this take the FFT inverse kernel. A
@@ -56,13 +58,25 @@ class ClusterPreconditioner {
   // matrix is a leading block of one Toeplitz matrix, factored once. On the
   // paper's 1D study 256 measured best: a case at H = 0.9 took 10.1 s against
   // 13.1 s at 128 and 10.0 s at 512; H = 0.6 equal.
-  // max_coarse_size: beyond this many clusters there is no coarse space. The
-  // coarse matrix costs O(runs^2) block sums to assemble and clusters^3 / 3
-  // flops to factor: at 1024 clusters that is 3.6e8 flops, about the cost of
-  // 30 CG iterations at N = 2^20 (about 2^20 / 1024 points per patch with the
-  // paper's statistics); more would outweigh the iterations it saves.
+  // max_coarse_size: the most coarse vectors. The coarse matrix costs
+  // O(runs^2) block sums to assemble and size^3 / 3 flops to factor: at 1024
+  // that is 3.6e8 flops, about the cost of 30 CG iterations at N = 2^20.
+  // Beyond this many clusters, consecutive clusters are grouped, about equal
+  // numbers of contact points a group, one coarse vector a group (the local
+  // solves stay per cluster). Before, local solves alone beyond the bound: cold
+  // solves of the paper's statistics (8 points per smallest wavelength,
+  // s~ = 0.35, tol 1e-10) took 53, 490 and 1211 iterations at N = 2^16, 2^18
+  // and 2^20 (804, 1953 and 4603 patches), in 0.49, 5.8 and 86 s; with the
+  // groups 53, 101 and ... in 0.5, 2.6 and ... s; at 2^22 (... patches) ...
+  // iterations in ... s. Groups of equal numbers of patches, or cut at the
+  // widest gaps between patches, took 103 and 111 at 2^18.
+  // max_aggregated_face_change: the groups' coarse space stays off while the
+  // face changes by more than this share of its points per rebuild (see
+  // update_coarse_space): 0.01 took 101 and 275 iterations at 2^18 and 2^20,
+  // 0.03 97 and 422; at 2^16 with 256 groups 0.01 took 84, 0.1 226.
   static constexpr Eigen::Index kLineMaxLocalSize = 256;
   static constexpr std::size_t kLineMaxCoarseSize = 1024;
+  static constexpr double kMaxAggregatedFaceChange = 0.01;
   // On a surface neither level paid for itself (self-affine surfaces, H = 0.6,
   // s~ = 0.35): a cold solve at 256^2 took 65 iterations with local factors
   // up to 64 points and a coarse space up to 1024 clusters, 66 with neither,
@@ -82,7 +96,8 @@ class ClusterPreconditioner {
   /// The defaults above for the kernel's grid.
   explicit ClusterPreconditioner(const Kernel& kernel);
   ClusterPreconditioner(const Kernel& kernel, Eigen::Index max_local_size,
-                        std::size_t max_coarse_size = kLineMaxCoarseSize);
+                        std::size_t max_coarse_size = kLineMaxCoarseSize,
+                        double max_aggregated_face_change = kMaxAggregatedFaceChange);
 
   /// Rebuild for this free set and compliance if either changed.
   void update(const std::vector<char>& free, double compliance);
@@ -98,6 +113,12 @@ class ClusterPreconditioner {
   const std::vector<Cluster>& clusters() const { return clusters_; }
   /// Whether the coarse space is in use for the current clusters.
   bool has_coarse_space() const { return coarse_ok_; }
+  /// How many coarse vectors are in use (0 without a coarse space).
+  std::size_t coarse_size() const { return coarse_ok_ ? coarse_supports_.size() : 0; }
+  /// The runs on which each coarse vector is 1 (a cluster or a group of them).
+  const std::vector<std::vector<Run>>& coarse_supports() const {
+    return coarse_supports_;
+  }
 
   /// sum of the influence g(i - j) over the elements i of `to` and j of `from`
   /// (not available without local factors and coarse space: the FFT-only M).
@@ -126,6 +147,7 @@ class ClusterPreconditioner {
   const Kernel& kernel_;
   Eigen::Index max_local_size_;
   std::size_t max_coarse_size_;
+  double max_aggregated_face_change_;
   Eigen::Index rows_ = 1, columns_ = 1;
   double compliance_ = 0.0;
   std::vector<Cluster> clusters_;
@@ -138,8 +160,12 @@ class ClusterPreconditioner {
   Eigen::Index factor_order_ = 0;
   Eigen::MatrixXd coarse_matrix_;  // E = Z' K Z, kept to reuse its entries
   Eigen::LLT<Eigen::MatrixXd> coarse_;
-  std::vector<Cluster> factored_clusters_;  // the clusters coarse_ was built for
+  // The runs of each coarse vector's support (a group of clusters), and those
+  // coarse_matrix_ was built for.
+  std::vector<std::vector<Run>> coarse_supports_, factored_supports_;
   bool coarse_ok_ = false;
+  std::vector<char> previous_free_;  // the free set of the last rebuild
+  double face_change_ = 1.0;         // the share of it that changed at that rebuild
   std::size_t rebuilds_ = 0;
   bool any_fft_ = false;
   // No local factors and no coarse space: M is the FFT inverse kernel on the
