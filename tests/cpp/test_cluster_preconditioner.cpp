@@ -257,20 +257,33 @@ void apply_free(const Kernel& kernel, const std::vector<char>& free, double comp
   for (Eigen::Index i = 0; i < out.size(); ++i) out[i] = free[i] ? compliance * out[i] : 0.0;
 }
 
+// A line of n points and period `length` with `patches` random patches, and the
+// preconditioner for them with its coarse space forced into `groups` groups
+// (the face-change gate open).
+struct GroupedLine {
+  GroupedLine(std::size_t n, double length, std::size_t patches, unsigned seed,
+              std::size_t groups)
+      : kernel(n, length, 0.5),
+        free(many_patches(n, patches, seed)),
+        preconditioner(kernel, 256, groups, /*max_aggregated_face_change=*/1.0) {
+    preconditioner.update(free, compliance);
+    EXPECT_EQ(preconditioner.coarse_size(), groups);
+  }
+  const double compliance = 2e-7;
+  const Kernel kernel;
+  const std::vector<char> free;
+  ClusterPreconditioner preconditioner;
+};
+
 // The balanced form makes the coarse residual vanish: Z' K M r = Z' r for
 // every r, if and only if E = Z' K Z. This checks the group coarse matrix
 // assembled from block sums against the kernel applied by FFT.
 TEST(ClusterPreconditioner, AggregatedCoarseSpaceBalancesTheCoarseResidual) {
   const std::size_t n = 8192;
-  const double compliance = 2e-7;
-  const Kernel kernel(n, 0.08, 0.5);
-  const std::vector<char> free = many_patches(n, 300, 3);
-  ClusterPreconditioner preconditioner(kernel, 256, /*max_coarse_size=*/20,
-                                       /*max_aggregated_face_change=*/1.0);
-  preconditioner.update(free, compliance);
+  GroupedLine line(n, 0.08, 300, 3, 20);
+  auto& [compliance, kernel, free, preconditioner] = line;
   ASSERT_GT(preconditioner.cluster_count(), 200u);
   ASSERT_TRUE(preconditioner.has_coarse_space());
-  ASSERT_EQ(preconditioner.coarse_size(), 20u);
   std::mt19937 random(9);
   std::normal_distribution<double> normal;
   Vector r = Vector::Zero(n), mr(n), kmr(n);
@@ -332,14 +345,9 @@ Vector free_ones(const std::vector<char>& free) {
 // solution of c [G]_FF x = b.
 TEST(ClusterPreconditioner, AggregatedCoarseSpaceSolvesLikeTheDenseReference) {
   const std::size_t n = 2048;
-  const double compliance = 2e-7;
-  const Kernel kernel(n, 0.02, 0.5);
-  const std::vector<char> free = many_patches(n, 120, 4);
-  ClusterPreconditioner preconditioner(kernel, 256, /*max_coarse_size=*/12,
-                                       /*max_aggregated_face_change=*/1.0);
-  preconditioner.update(free, compliance);
+  GroupedLine line(n, 0.02, 120, 4, 12);
+  auto& [compliance, kernel, free, preconditioner] = line;
   ASSERT_GT(preconditioner.cluster_count(), 60u);
-  ASSERT_EQ(preconditioner.coarse_size(), 12u);
   viscorough::IndexList indices;
   for (std::size_t i = 0; i < n; ++i) {
     if (free[i]) indices.push_back(static_cast<Eigen::Index>(i));
