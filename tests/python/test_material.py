@@ -375,3 +375,28 @@ def test_fit_refuses_data_without_a_rubbery_plateau(relaxation_time):
     modulus = maxwell_modulus(0.0, [1e6], [relaxation_time], omega)
     with pytest.raises(ValueError, match="relaxed modulus E0"):
         vr.Material.fit(omega, modulus.real, modulus.imag)
+
+
+# --- pyvisco (optional) ----------------------------------------------------------
+
+
+def test_material_functions_agree_with_pyvisco():
+    """pyvisco's own generalized-Maxwell formulas (prony.E_freq_norm,
+    E_relax_norm: normalised by the instantaneous modulus, alpha_i = E_i /
+    E_inf), fed with the relaxation terms that the exact conversion gives for
+    the 30-term, 20-decade creep form: an independent evaluation of E', E'' and
+    E(t). Not a dependency (it pulls in a Jupyter stack)."""
+    prony = pytest.importorskip("pyvisco.prony")
+    material = wide_material()
+    moduli, times = material.relaxation_terms()
+    glassy = material.E0 + moduli.sum()
+    alpha = moduli / glassy
+    theirs = glassy * prony.E_freq_norm(WIDE_OMEGA, alpha, times)
+    ours = np.concatenate([material.storage_modulus(WIDE_OMEGA),
+                           material.loss_modulus(WIDE_OMEGA)])
+    # Measured with pyvisco 2.1.3: 6.4e-14 for both (sums of 30 terms in
+    # another order); the bound leaves a factor 15 for other BLAS builds.
+    np.testing.assert_allclose(ours, theirs, rtol=1e-12)
+    t = np.logspace(-12.0, 12.0, 481)
+    np.testing.assert_allclose(material.relaxation_modulus(t),
+                               glassy * prony.E_relax_norm(t, alpha, times), rtol=1e-12)
