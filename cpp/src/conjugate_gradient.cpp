@@ -67,11 +67,17 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
   int iteration = 0;
   int since_exact = 0;
   double scaled_residual = 0.0;
+  fft_fallback_ = false;
+  Stagnation stagnation;
   for (;; ++iteration) {
     // residual() from the split gradient: free (p > 0) plus chopped (g < 0).
     scaled_residual = std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(n));
     if (scale > 0.0) scaled_residual /= scale;
     if (iteration == 0 && since_exact == 0) solution.initial_residual = scaled_residual;
+    if (fall_back_if_stagnant(stagnation, scaled_residual, iteration)) {
+      pending = Direction::restart;
+      ++solution.fallbacks;
+    }
     if (scaled_residual <= options_.tol) {
       if (since_exact == 0) break;
       // Converged on an updated gap: confirm on an exact one.
@@ -148,7 +154,9 @@ double ConjugateGradientSolver::split_gradient(const ContactSolution& solution,
 }
 
 void ConjugateGradientSolver::precondition(bool same_face, double compliance) {
-  switch (options_.preconditioner) {
+  const Preconditioner kind =
+      fft_fallback_ ? Preconditioner::fft : options_.preconditioner;
+  switch (kind) {
     case Preconditioner::cluster:
       if (!same_face) cluster_preconditioner_.update(free_, compliance);
       cluster_preconditioner_.apply(free_gradient_, preconditioned_);
@@ -274,6 +282,8 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   double last_curvature = 0.0, separation = 0.0, scaled_residual = 0.0;
   int iteration = 0;
   int since_exact = 0;
+  fft_fallback_ = false;
+  Stagnation stagnation;
   for (;; ++iteration) {
     if (new_face) weight_sum = build_face_weights(compliance, p);
     new_face = false;
@@ -283,6 +293,14 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
     scaled_residual = std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(n));
     const double scale = gap_scale(heights, separation);
     if (scale > 0.0) scaled_residual /= scale;
+    if (fall_back_if_stagnant(stagnation, scaled_residual, iteration)) {
+      // The face weights M 1 belong to the preconditioner: rebuild them.
+      new_face = true;
+      pending = Direction::restart;
+      ++solution.fallbacks;
+      --iteration;
+      continue;
+    }
     if (scaled_residual <= options_.tol) {
       if (since_exact == 0) break;
       exact_unshifted_gap(heights, compliance, p);  // converged on an update: confirm
@@ -336,6 +354,28 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   solution.separation = separation;
   solution.iterations = iteration;
   solution.residual = scaled_residual;
+}
+
+// The cluster preconditioner's balanced coarse correction can cycle on a face
+// far from the solution (a state set far from the run's, with the previous-
+// cycle warm start: measured, a residual stuck near 2 for 20000 iterations
+// where the FFT preconditioner converged; test_preconditioners.py). Normal
+// solves never stall so long (the cold solves of bench/many_patches.py and the
+// first cycle at N = 4096 take the same iterations with this rule: 50, 101,
+// 275; 6.5 per step). A solve whose best residual has not
+// fallen by kStagnationDrop within kStagnationIterations iterations goes on with
+// the FFT inverse kernel, which has no coarse level and cannot cycle.
+bool ConjugateGradientSolver::fall_back_if_stagnant(Stagnation& stagnation,
+                                                     double residual, int iteration) {
+  if (fft_fallback_ || options_.preconditioner != Preconditioner::cluster) return false;
+  if (residual < kStagnationDrop * stagnation.best) {
+    stagnation.best = residual;
+    stagnation.since = iteration;
+    return false;
+  }
+  if (iteration - stagnation.since < kStagnationIterations) return false;
+  fft_fallback_ = true;
+  return true;
 }
 
 // A warm start that already solves the step (most steps of a steady cycle) is

@@ -53,7 +53,8 @@ void bind_solvers(py::module_& module) {
       .def_readonly("separation", &ContactSolution::separation)
       .def_readonly("load", &ContactSolution::load)
       .def_readonly("iterations", &ContactSolution::iterations)
-      .def_readonly("residual", &ContactSolution::residual);
+      .def_readonly("residual", &ContactSolution::residual)
+      .def_readonly("fallbacks", &ContactSolution::fallbacks);
 
   // One-shot elastic solve: p >= 0, g = s - h + c G p >= 0, p g = 0.
   module.def(

@@ -73,6 +73,7 @@ class ContactSolution:
     load: float
     iterations: int
     residual: float
+    fallbacks: int  # the cluster preconditioner stagnated: FFT from there on
 
 def solve_contact(
     heights: npt.ArrayLike, shape: Sequence[int], lengths: Sequence[float],

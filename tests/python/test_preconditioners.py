@@ -49,3 +49,65 @@ def test_preconditioners_give_the_same_cycle(rough):
 def test_unknown_preconditioner_raises(rough):
     with pytest.raises(ValueError, match="preconditioner"):
         vr.elastic_contact(rough, E=1e6, separation=rough.h_rms, preconditioner="ilu")
+
+
+def test_cluster_preconditioner_that_stagnates_falls_back_to_fft():
+    """A state set far from the run's (the paper's solid at Omega = 600: the
+    internal variable made periodic for the first cycle's increments and the
+    last pressure shifted by its level error, -E0 C q_mean, as a periodic-state
+    jump tried for slow Prony modes set it), from the previous-cycle warm start:
+    the cluster preconditioner's balanced step cycled there and missed the
+    tolerance in 20000 iterations (a residual stuck near 2). The solve now
+    goes on with the FFT inverse kernel once the cluster's best residual has
+    not halved in 200 iterations, and the run is the one the FFT
+    preconditioner alone gives (truth)."""
+    from viscorough import _core
+    from viscorough.study import Study
+
+    profile = Study.paper(realizations=1, **{
+        "profile.scales": 32, "profile.points_per_min_wavelength": 8}).make_profile(0, 0)
+    material = vr.Material.standard_linear_solid(1e6, 1e7, 0.1, 0.5)
+    law = vr.SinusoidalSeparation(0.35 * profile.h_rms, 0.035 * profile.h_rms, 6000.0)
+    steps = 32
+    step = law.period / steps
+    (creep,), (tau,) = material.creep_coefficients, material.times
+    decay, weight = np.exp(-step / tau), -np.expm1(-step / tau) / (step / tau)
+
+    def stepper(preconditioner):
+        return _core.Stepper(
+            profile.heights, [profile.heights.size], [profile.length],
+            material.to_core(), solver_options=_core.SolverOptions(
+                tol=1e-10, max_iterations=20000, preconditioner=preconditioner),
+            warm_start_period=steps)
+
+    def cycle(run, k):
+        times = step * np.arange(k * steps + 1, (k + 1) * steps + 1)
+        return run.run(list(times), _core.Control.separation, list(law(times)), [])
+
+    runs, start = {}, float(law(np.zeros(1))[0])
+    for preconditioner in ("cluster", "fft"):
+        run = runs[preconditioner] = stepper(preconditioner)
+        run.reset(_core.Start.relaxed, _core.Control.separation, start)
+        run.run([0.0], _core.Control.separation, [start], [])
+    internal = runs["cluster"].state()[:, 0].copy()
+    for run in runs.values():
+        cycle(run, 0)
+    pressures = runs["cluster"].last_cycle_pressures()
+    mean, periodic = np.zeros_like(internal), np.zeros_like(internal)
+    for phase in range(1, steps + 1):
+        increment = weight * (pressures[phase] - pressures[phase - 1])
+        internal = decay * internal + increment
+        periodic = decay * periodic + increment
+        mean += internal / steps
+    far = runs["cluster"].state()
+    far[:, 0] = periodic / (1.0 - decay**steps)  # the cycle's periodic internal state
+    far[:, 1] -= material.E0 * creep * mean
+    # Each run keeps its previous-cycle warm start, which from the far state
+    # is a far-off first guess.
+    loads = {}
+    for preconditioner, run in runs.items():
+        run.set_state(far)
+        loads[preconditioner] = np.asarray(cycle(run, 1).load)
+    # Measured: 3.2e-10 relative (tol 1e-10); the bound is the module's. With
+    # the fallback disabled the cluster run raised ConvergenceError.
+    np.testing.assert_allclose(loads["cluster"], loads["fft"], rtol=1e-8)

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -41,6 +42,9 @@ struct ContactSolution {
   /// `iterations`): CG steps inside a face, projected expansion steps,
   /// proportioning steps.
   int cg_steps = 0, expansion_steps = 0, proportioning_steps = 0;
+  /// Times the cluster preconditioner stagnated and the solve went on with the
+  /// FFT inverse kernel (0 or 1).
+  int fallbacks = 0;
   double initial_residual = 0.0;  ///< the residual of the warm start
 };
 
@@ -143,6 +147,17 @@ class ConjugateGradientSolver final : public ContactSolver {
   /// unshifted_gap_ = c G p - h, the gap without s.
   void exact_unshifted_gap(const Vector& heights, double compliance,
                            const Vector& pressure);
+  /// Stagnation of a solve: its best residual and the iteration that reached it.
+  struct Stagnation {
+    double best = std::numeric_limits<double>::infinity();
+    int since = 0;
+  };
+  static constexpr double kStagnationDrop = 0.5;
+  static constexpr int kStagnationIterations = 200;
+  bool fft_fallback_ = false;
+  /// Switches to the FFT preconditioner (returns true, once) when the cluster
+  /// preconditioner's best residual has not halved in kStagnationIterations.
+  bool fall_back_if_stagnant(Stagnation& stagnation, double residual, int iteration);
   /// Whether the pressure already solves the load-controlled step (with the
   /// face's mean gap as the multiplier); if so, sets the gap, separation,
   /// residual and no iterations. Marks the face {p > 0} in free_.
