@@ -55,6 +55,7 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
     scaled_inverse_[k] = inverse_coefficients_[k] / compliance;
   }
   const double scale = gap_scale(heights, separation);
+  proportioning_ratio_ = proportioning_ratio_for(solution.pressure);
   exact_gap(heights, compliance, separation, solution);
   double free_norm2 = 0.0;
   double chopped_norm2 = split_gradient(solution, free_norm2);
@@ -95,7 +96,7 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
     pending = Direction::current;
 
     bool projected = false;
-    if (chopped_norm2 > kProportioningRatio * kProportioningRatio * free_norm2) {
+    if (chopped_norm2 > proportioning_ratio_ * proportioning_ratio_ * free_norm2) {
       proportioning_step(compliance, chopped_norm2, solution);
       ++solution.proportioning_steps;
     } else {
@@ -270,6 +271,7 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   for (std::size_t k = 0; k < scaled_inverse_.size(); ++k) {
     scaled_inverse_[k] = inverse_coefficients_[k] / compliance;
   }
+  proportioning_ratio_ = proportioning_ratio_for(p);
   scale_to_load(target_sum, p);
   exact_unshifted_gap(heights, compliance, p);
   if (warm_start_solves_load(heights, solution)) {
@@ -313,7 +315,7 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
       fail("cg", scaled_residual, iteration);
     }
     bool projected = false;
-    if (chopped_norm2 > kProportioningRatio * kProportioningRatio * free_norm2) {
+    if (chopped_norm2 > proportioning_ratio_ * proportioning_ratio_ * free_norm2) {
       // Interpenetrating points enter; the load grows, and is scaled back below.
       proportioning_step(compliance, chopped_norm2, solution);
       projected = true;
@@ -354,6 +356,12 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   solution.separation = separation;
   solution.iterations = iteration;
   solution.residual = scaled_residual;
+}
+
+double ConjugateGradientSolver::proportioning_ratio_for(const Vector& pressure) const {
+  const bool cold = !(pressure.array() != 0.0).any();
+  return cold && kernel_.grid().shape.size() == 1 ? kColdLineProportioningRatio
+                                                   : kProportioningRatio;
 }
 
 // The cluster preconditioner's balanced coarse correction can cycle on a face
