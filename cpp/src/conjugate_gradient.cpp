@@ -55,7 +55,7 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
     scaled_inverse_[k] = inverse_coefficients_[k] / compliance;
   }
   const double scale = gap_scale(heights, separation);
-  proportioning_ratio_ = proportioning_ratio_for(solution.pressure);
+  cold_start_ = !(solution.pressure.array() != 0.0).any();
   exact_gap(heights, compliance, separation, solution);
   double free_norm2 = 0.0;
   double chopped_norm2 = split_gradient(solution, free_norm2);
@@ -69,6 +69,7 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
   int since_exact = 0;
   double scaled_residual = 0.0;
   fft_fallback_ = false;
+  grouped_face_ = false;
   Stagnation stagnation;
   for (;; ++iteration) {
     // residual() from the split gradient: free (p > 0) plus chopped (g < 0).
@@ -96,7 +97,8 @@ void ConjugateGradientSolver::solve_separation(const Vector& heights, double com
     pending = Direction::current;
 
     bool projected = false;
-    if (chopped_norm2 > proportioning_ratio_ * proportioning_ratio_ * free_norm2) {
+    const double gamma = proportioning_ratio();
+    if (chopped_norm2 > gamma * gamma * free_norm2) {
       proportioning_step(compliance, chopped_norm2, solution);
       ++solution.proportioning_steps;
     } else {
@@ -271,7 +273,7 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   for (std::size_t k = 0; k < scaled_inverse_.size(); ++k) {
     scaled_inverse_[k] = inverse_coefficients_[k] / compliance;
   }
-  proportioning_ratio_ = proportioning_ratio_for(p);
+  cold_start_ = !(p.array() != 0.0).any();
   scale_to_load(target_sum, p);
   exact_unshifted_gap(heights, compliance, p);
   if (warm_start_solves_load(heights, solution)) {
@@ -285,6 +287,7 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   int iteration = 0;
   int since_exact = 0;
   fft_fallback_ = false;
+  grouped_face_ = false;
   Stagnation stagnation;
   for (;; ++iteration) {
     if (new_face) weight_sum = build_face_weights(compliance, p);
@@ -315,7 +318,8 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
       fail("cg", scaled_residual, iteration);
     }
     bool projected = false;
-    if (chopped_norm2 > proportioning_ratio_ * proportioning_ratio_ * free_norm2) {
+    const double gamma = proportioning_ratio();
+    if (chopped_norm2 > gamma * gamma * free_norm2) {
       // Interpenetrating points enter; the load grows, and is scaled back below.
       proportioning_step(compliance, chopped_norm2, solution);
       projected = true;
@@ -358,10 +362,17 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
   solution.residual = scaled_residual;
 }
 
-double ConjugateGradientSolver::proportioning_ratio_for(const Vector& pressure) const {
-  const bool cold = !(pressure.array() != 0.0).any();
-  return cold && kernel_.grid().shape.size() == 1 ? kColdLineProportioningRatio
-                                                   : kProportioningRatio;
+double ConjugateGradientSolver::proportioning_ratio() {
+  // Sticky within a solve: switching back when the face drops below the bound
+  // took 723 iterations at 2^16 (804 patches), against 40 staying at 3. Cold
+  // solves only: the warm steps of a cycle at 2^20 took 286 iterations with 3
+  // against 274 with 1 (bench/large_grid.py).
+  grouped_face_ = grouped_face_ ||
+                  (cold_start_ && options_.preconditioner == Preconditioner::cluster &&
+                   !fft_fallback_ && kernel_.grid().shape.size() == 1 &&
+                   cluster_preconditioner_.cluster_count() >
+                       ClusterPreconditioner::kLineMaxCoarseSize);
+  return grouped_face_ ? kGroupedProportioningRatio : kProportioningRatio;
 }
 
 // The cluster preconditioner's balanced coarse correction can cycle on a face

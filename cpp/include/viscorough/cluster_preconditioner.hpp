@@ -68,8 +68,9 @@ class ClusterPreconditioner {
   // s~ = 0.35, tol 1e-10) took 53, 490 and 1211 iterations at N = 2^16, 2^18
   // and 2^20 (804, 1953 and 4603 patches), in 0.49, 5.8 and 86 s; with the
   // groups 50, 101 and 275 in 0.6, 2.4 and 27 s; at 2^22 (10820 patches)
-  // 575 iterations in 414 s (all with MPRGP's Gamma = 1; a cold line solve
-  // now takes Gamma = 3: 40, 90, 117 and 174 iterations, 151 s at 2^22).
+  // 575 iterations in 414 s (all with MPRGP's Gamma = 1; beyond the bound a
+  // line solve now takes Gamma = 3: 40, 90, 117 and 174 iterations, 151 s
+  // at 2^22; ConjugateGradientSolver).
   // Groups of equal numbers of patches, or cut at the widest gaps between
   // patches, took 103 and 111 at 2^18.
   // max_aggregated_face_change: the groups' coarse space stays off while the

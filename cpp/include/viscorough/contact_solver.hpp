@@ -118,17 +118,21 @@ class ConjugateGradientSolver final : public ContactSolver {
   // Gamma of MPRGP: proportioning when ||chopped|| > Gamma ||free gradient||
   // (Gamma = 0.5 and 2 measured no better than 1 on the paper's base case; in
   // the first cycle from virgin, N = 4096, 0.3 and 3 took 25.4 and 26.5
-  // iterations per step against 25.7, and 0.1 did not converge). A cold solve
-  // on a line (from p = 0) takes Gamma = 3: fewer proportioning steps, so the
-  // face settles by expansion first (paper statistics, 8 points per
-  // wavelength: 40, 90, 117 iterations at N = 2^16, 2^18, 2^20 against 50,
-  // 101, 275 with 1; on surfaces 3 took 68 and 103 against 60 and 97 at 256^2
-  // and 512^2, and the first cycle at N = 4096 6.6 against 6.5 per step).
+  // iterations per step against 25.7, and 0.1 did not converge). In a cold
+  // solve (from p = 0) on a line, from the first face with more clusters than
+  // the coarse space has levels (the grouped coarse space,
+  // ClusterPreconditioner) on, Gamma = 3: fewer proportioning steps, so the
+  // face settles by expansion first (paper statistics at 8 points per
+  // wavelength: 40, 90, 117, 174 iterations at N = 2^16, 2^18, 2^20, 2^22
+  // against 50, 101, 275, 575 with 1). Not for every cold line solve: 31
+  // iterations against 25 on the base case at N = 16384; nor on surfaces (68
+  // and 103 against 60 and 97 at 256^2 and 512^2).
   static constexpr double kProportioningRatio = 1.0;
-  static constexpr double kColdLineProportioningRatio = 3.0;
-  double proportioning_ratio_ = kProportioningRatio;  // this solve's Gamma
-  /// Gamma for a solve that starts from `pressure`.
-  double proportioning_ratio_for(const Vector& pressure) const;
+  static constexpr double kGroupedProportioningRatio = 3.0;
+  /// Gamma for the current face (3 from the first face of a cold solve beyond
+  /// the bound on).
+  double proportioning_ratio();
+  bool grouped_face_ = false, cold_start_ = false;
 
   void solve_separation(const Vector& heights, double compliance, double separation,
                         ContactSolution& solution);
