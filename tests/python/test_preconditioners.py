@@ -111,3 +111,25 @@ def test_cluster_preconditioner_that_stagnates_falls_back_to_fft():
     # Measured: 3.2e-10 relative (tol 1e-10); the bound is the module's. With
     # the fallback disabled the cluster run raised ConvergenceError.
     np.testing.assert_allclose(loads["cluster"], loads["fft"], rtol=1e-8)
+
+
+def test_cold_solve_beyond_the_coarse_bound_agrees_with_fft():
+    """More contact patches than the coarse space has levels (1024): the
+    grouped coarse space and, in this cold solve, MPRGP's Gamma = 3. Truth:
+    the FFT preconditioner's solution (no coarse space, Gamma = 1)."""
+    n = 16384
+    x = np.arange(n) / n
+    # 2048 crests of 8 points each on a long wave: every crest touches.
+    heights = 1e-6 * (np.cos(2 * np.pi * 2048 * x) + 0.3 * np.cos(2 * np.pi * 3 * x))
+    profile = vr.Profile(heights - heights.mean(), length=0.01)
+    s = 0.2 * profile.h_rms
+    solutions = {preconditioner: vr.elastic_contact(profile, E=1e6, separation=s,
+                                                    preconditioner=preconditioner)
+                 for preconditioner in ("cluster", "fft")}
+    touching = solutions["cluster"].pressure > 0
+    patches = int(np.count_nonzero(touching & ~np.roll(touching, 1)))
+    assert patches > 1024
+    # Measured: the same contact set, loads 1.5e-10 apart (tol 1e-10; 192
+    # iterations against 376).
+    assert np.array_equal(touching, solutions["fft"].pressure > 0)
+    assert solutions["cluster"].load == pytest.approx(solutions["fft"].load, rel=1e-8)
