@@ -363,6 +363,7 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
 }
 
 double ConjugateGradientSolver::proportioning_ratio() {
+  if (kernel_.grid().shape.size() == 2) return kSurfaceProportioningRatio;
   // Sticky within a solve: switching back when the face drops below the bound
   // took 723 iterations at 2^16 (804 patches), against 40 staying at 3. Cold
   // solves only: the warm steps of a cycle at 2^20 took 286 iterations with 3

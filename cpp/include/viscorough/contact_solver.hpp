@@ -125,12 +125,16 @@ class ConjugateGradientSolver final : public ContactSolver {
   // face settles by expansion first (paper statistics at 8 points per
   // wavelength: 40, 90, 117, 174 iterations at N = 2^16, 2^18, 2^20, 2^22
   // against 50, 101, 275, 575 with 1). Not for every cold line solve: 31
-  // iterations against 25 on the base case at N = 16384; nor on surfaces (68
-  // and 103 against 60 and 97 at 256^2 and 512^2).
+  // iterations against 25 on the base case at N = 16384. Surfaces go the
+  // other way: Gamma = 0.3 (cold solves, H = 0.6, s~ = 0.35: 55 and 77
+  // iterations at 256^2 and 512^2 against 60 and 97 with 1, 68 and 103 with
+  // 3; 0.1 to 0.5 within 2 of 0.3; the first cycle at 256^2 26.4 against
+  // 27.6 per step).
   static constexpr double kProportioningRatio = 1.0;
   static constexpr double kGroupedProportioningRatio = 3.0;
-  /// Gamma for the current face (3 from the first face of a cold solve beyond
-  /// the bound on).
+  static constexpr double kSurfaceProportioningRatio = 0.3;
+  /// Gamma for the current face (0.3 on a surface; on a line 1, or 3 from the
+  /// first face of a cold solve beyond the bound on).
   double proportioning_ratio();
   bool grouped_face_ = false, cold_start_ = false;
 
