@@ -53,6 +53,14 @@ def rough_profile_512():
     return make_rough_profile(512)
 
 
+@pytest.fixture(scope="module")
+def estimate_512(rough_profile_512):
+    """The estimate at the paper's mean gap, ds~ = 0.01, on the 512-point profile."""
+    return vr.linear_response(rough_profile_512, paper_material(),
+                              MEAN * rough_profile_512.h_rms,
+                              0.01 * rough_profile_512.h_rms)
+
+
 def test_stiffness_is_a_central_difference_of_two_solves(rough_profile_512):
     # The discrete load is linear in s on one contact set, so a central
     # difference over a step that keeps the set is exact but for the two
@@ -132,11 +140,8 @@ def test_estimate_over_predicts_more_as_the_edges_move_more():
     assert ratios[-1] < 0.9
 
 
-def test_work_is_an_array_of_the_frequencies(rough_profile_512):
-    material = paper_material()
-    estimate = vr.linear_response(rough_profile_512, material,
-                                  MEAN * rough_profile_512.h_rms,
-                                  0.01 * rough_profile_512.h_rms)
+def test_work_is_an_array_of_the_frequencies(estimate_512):
+    material, estimate = paper_material(), estimate_512
     omega = np.array([[0.0, 10.0], [100.0, 1e4]])
     work = estimate.dissipated_work(omega)
     assert work.shape == omega.shape
@@ -289,11 +294,8 @@ def test_moving_edges_match_a_held_out_simulation_at_the_papers_amplitude():
     assert fixed / work - 1.0 > 0.2
 
 
-def test_moving_work_is_an_array_of_the_frequencies(rough_profile_512):
-    material = paper_material()
-    estimate = vr.linear_response(rough_profile_512, material,
-                                  MEAN * rough_profile_512.h_rms,
-                                  0.01 * rough_profile_512.h_rms)
+def test_moving_work_is_an_array_of_the_frequencies(rough_profile_512, estimate_512):
+    material, estimate = paper_material(), estimate_512
     omega = np.array([[0.0, 10.0], [100.0, 10.0]])
     work = estimate.dissipated_work(omega, edges="moving")
     assert work.shape == omega.shape and work[0, 0] == 0.0
