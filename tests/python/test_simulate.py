@@ -288,16 +288,19 @@ def test_final_state_continues_the_run(profile):
 
 def test_state_cycle_is_sparse_exact_and_picklable(profile):
     # The cycle of pressures is kept sparse (issue 12, memory). Truths: its
-    # dense form is the stepper's own copy bit for bit, it holds 1/8 byte per
-    # point plus 8 per contact point and phase, and a State that went through
+    # dense form is, bit for bit, the last cycle's pressure fields the same run
+    # records (keep_fields="last-cycle", both ends); it holds 1/8 byte per
+    # point plus 8 per contact point and phase; and a State that went through
     # pickle (a Dask worker's round trip) or was given the dense array instead
     # continues the run exactly as the original does.
     law = paper_law(profile)
     material = paper_material()
-    state = vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=2,
-                        start="relaxed").final_state
+    run = vr.simulate(profile, material, law, steps_per_cycle=STEPS, cycles=2,
+                      start="relaxed", keep_fields="last-cycle")
+    state = run.final_state
     cycle = state.cycle_pressures
     dense = np.asarray(cycle)
+    np.testing.assert_array_equal(dense, run.pressure)
     assert dense.shape == cycle.shape == (STEPS + 1, profile.size) == (len(cycle),
                                                                       profile.size)
     assert np.all(dense >= 0) and 0 < np.count_nonzero(dense) < dense.size
