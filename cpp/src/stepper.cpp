@@ -249,13 +249,6 @@ std::vector<Vector> Stepper::last_cycle_pressures() const {
   return cycle;
 }
 
-void Stepper::seed_warm_start(const std::vector<Vector>& cycle) {
-  std::vector<SparseField> sparse;
-  sparse.reserve(cycle.size());
-  for (const Vector& pressure : cycle) sparse.emplace_back(pressure);
-  seed_warm_start(std::move(sparse));
-}
-
 void Stepper::seed_warm_start(std::vector<SparseField> cycle) {
   const std::size_t period = options_.warm_start_period;
   if (period == 0) {

@@ -95,11 +95,10 @@ class Stepper {
   /// The last cycle moved out of the stepper as it is kept, without a copy; the
   /// steps after it warm-start by extrapolation until a cycle has passed.
   std::vector<SparseField> take_last_cycle_pressures();
-  /// Take `cycle` (phases 0..n, as last_cycle_pressures() or
-  /// take_last_cycle_pressures() give) as the previous cycle for the
+  /// Take `cycle` (phases 0..n, as take_last_cycle_pressures() gives; dense
+  /// fields convert by SparseField(field)) as the previous cycle for the
   /// previous-cycle warm start of the steps to come, e.g. the steady cycle of a
   /// neighbouring frequency. Call after reset() / set_state().
-  void seed_warm_start(const std::vector<Vector>& cycle);
   void seed_warm_start(std::vector<SparseField> cycle);
 
   const Vector& pressure() const { return solution_.pressure; }
