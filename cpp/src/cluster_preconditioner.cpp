@@ -150,14 +150,15 @@ ClusterPreconditioner::ClusterPreconditioner(const Kernel& kernel,
   inverse_coefficients_ = kernel.inverse_coefficients();
   fft_multiplier_ = inverse_coefficients_;
   fft_only_ = max_local_size_ <= 0 && max_coarse_size_ == 0;
+  // The FFT inverse kernel alone needs neither the block-sum tables (16 bytes
+  // x 4 N: 270 MB at 2048^2), the Toeplitz factor nor the levels' scratch
+  // fields (40 bytes x N).
+  if (fft_only_) return;
   scratch_in_ = Vector::Zero(n);
   scratch_out_ = Vector::Zero(n);
   local_scratch_ = Vector::Zero(n);
   coarse_response_ = Vector::Zero(n);
   level_field_ = Vector::Zero(n);
-  // The FFT inverse kernel alone needs neither the block-sum tables (16 bytes
-  // x 4 N: 270 MB at 2048^2) nor the Toeplitz factor.
-  if (fft_only_) return;
   // Block sums of two runs need column differences in (-2 columns, 2 columns):
   // per row offset, tabulate the double prefix sum of the influence
   // coefficients along the columns there, in long double because the block

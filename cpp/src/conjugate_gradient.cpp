@@ -190,8 +190,13 @@ double ConjugateGradientSolver::split_gradient(const ContactSolution& solution,
 }
 
 void ConjugateGradientSolver::precondition(bool same_face, double compliance) {
-  const Preconditioner kind =
-      fft_fallback_ ? Preconditioner::fft : options_.preconditioner;
+  Preconditioner kind = fft_fallback_ ? Preconditioner::fft : options_.preconditioner;
+  // With neither level (a surface's default) the cluster preconditioner is the
+  // FFT inverse kernel: the same numbers here, without its copy of the face
+  // and second mask.
+  if (kind == Preconditioner::cluster && cluster_preconditioner_.fft_only()) {
+    kind = Preconditioner::fft;
+  }
   switch (kind) {
     case Preconditioner::cluster:
       if (!same_face) cluster_preconditioner_.update(free_, compliance);

@@ -309,8 +309,10 @@ def elastic_contact(
     )
     pressure = out.pressure
     area = grid.element_measure * np.count_nonzero(pressure > 0)
-    kernel = _core.Kernel(list(grid.shape), list(grid.lengths), material.nu, factors)
-    displacement = kernel.apply(pressure / material.E0)
+    # u = G p / E = g + h - s: both solvers end on a gap recomputed by FFT, so
+    # no second kernel and transform (at 256^2 they took 2 of a 57 ms solve).
+    heights = np.asarray(profile.heights, dtype=float).ravel()
+    displacement = out.gap + heights - out.separation
     return ElasticSolution(
         pressure=pressure.reshape(grid.shape),
         gap=out.gap.reshape(grid.shape),

@@ -65,8 +65,9 @@ class Kernel {
 
   /// Real-space influence coefficients g: (G * p)_i = sum_j g_{offset(i, j)} p_j,
   /// offset(i, j) the element index of (row_i - row_j, column_i - column_j)
-  /// modulo the periods.
-  const Vector& influence() const { return influence_; }
+  /// modulo the periods. Computed on first use (one FFT pair); like apply(),
+  /// not for concurrent use of one Kernel.
+  const Vector& influence() const;
   /// Element index of the offset between elements `to` and `from`, as
   /// influence() is indexed.
   Eigen::Index offset(Eigen::Index to, Eigen::Index from) const;
@@ -78,7 +79,7 @@ class Kernel {
   Grid grid_;
   double nu_;
   std::vector<double> coefficients_;
-  Vector influence_;
+  mutable Vector influence_;  // empty until influence() is first called
   std::unique_ptr<FftPlan> plan_;
 };
 
