@@ -365,6 +365,9 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
     scaled_residual = std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(n));
     const double scale = gap_scale(heights, separation);
     if (scale > 0.0) scaled_residual /= scale;
+    // With the multiplier the iterations use (the warm-start check's Euclidean
+    // one gave what it was compared with).
+    if (iteration == 0 && since_exact == 0) solution.initial_residual = scaled_residual;
     if (fall_back_if_stagnant(stagnation, scaled_residual, iteration)) {
       // The face weights M 1 belong to the preconditioner: rebuild them.
       new_face = true;
@@ -524,6 +527,7 @@ bool ConjugateGradientSolver::warm_start_solves_load(const Vector& heights,
       std::sqrt((free_norm2 + chopped_norm2) / static_cast<double>(p.size()));
   const double scale = gap_scale(heights, separation);
   if (scale > 0.0) scaled_residual /= scale;
+  solution.initial_residual = scaled_residual;
   if (!(scaled_residual <= options_.tol)) return false;
   solution.separation = separation;
   solution.iterations = 0;

@@ -54,7 +54,11 @@ void bind_solvers(py::module_& module) {
       .def_readonly("load", &ContactSolution::load)
       .def_readonly("iterations", &ContactSolution::iterations)
       .def_readonly("residual", &ContactSolution::residual)
-      .def_readonly("fallbacks", &ContactSolution::fallbacks);
+      .def_readonly("fallbacks", &ContactSolution::fallbacks)
+      .def_readonly("initial_residual", &ContactSolution::initial_residual)
+      .def_readonly("cg_steps", &ContactSolution::cg_steps)
+      .def_readonly("expansion_steps", &ContactSolution::expansion_steps)
+      .def_readonly("proportioning_steps", &ContactSolution::proportioning_steps);
 
   // One-shot elastic solve: p >= 0, g = s - h + c G p >= 0, p g = 0.
   module.def(

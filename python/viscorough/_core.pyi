@@ -77,6 +77,12 @@ class ContactSolution:
     iterations: int
     residual: float
     fallbacks: int  # the cluster preconditioner stagnated: FFT from there on
+    # As in RunRecord: where the solve started (tol's measure) and its
+    # iterations by kind (they sum to iterations; all 0 for the active set).
+    initial_residual: float
+    cg_steps: int
+    expansion_steps: int
+    proportioning_steps: int
 
 def solve_contact(
     heights: npt.ArrayLike, shape: Sequence[int], lengths: Sequence[float],

@@ -251,6 +251,13 @@ class ElasticSolution:
     # points and more, start from coarser grids (_cascadic_start): their CG
     # iterations, coarsest first; () if none.
     coarse_iterations: tuple = ()
+    # The solve on this grid as Result records each step's: where it started
+    # (tol's measure) and its iterations by kind, which sum to `iterations`
+    # (all 0 for the active set).
+    initial_residual: float = 0.0
+    cg_steps: int = 0
+    expansion_steps: int = 0
+    proportioning_steps: int = 0
 
 
 def _core_solver_options(options: Options) -> "_core.SolverOptions":
@@ -324,6 +331,10 @@ def elastic_contact(
         iterations=out.iterations,
         residual=out.residual,
         coarse_iterations=coarse_iterations,
+        initial_residual=out.initial_residual,
+        cg_steps=out.cg_steps,
+        expansion_steps=out.expansion_steps,
+        proportioning_steps=out.proportioning_steps,
     )
 
 

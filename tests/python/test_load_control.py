@@ -57,6 +57,23 @@ def test_prescribed_load_reproduces_the_separation(profile, scheme, start, solve
                                atol=bound["field"] * controlled.pressure.max())
 
 
+def test_load_controlled_steps_record_where_they_started(profile):
+    law = vr.SinusoidalSeparation.from_dimensionless(0.35, 0.035, 6.8, profile.h_rms,
+                                                     0.1)
+    times = np.linspace(0.0, 2.0 * law.period, 65)
+    controlled = vr.simulate(profile, paper_material(), law, times=times, tol=TOL)
+    replay = vr.simulate(profile, paper_material(),
+                         vr.LoadHistory(times, controlled.load), times=times, tol=TOL)
+    kinds = (replay.cg_steps, replay.expansion_steps, replay.proportioning_steps)
+    np.testing.assert_array_equal(sum(kinds), replay.iterations)
+    solved = replay.iterations > 0
+    assert solved.sum() > times.size // 2
+    assert np.all(replay.initial_residual[solved] > TOL)
+    # A warm start that already solves the step records the residual it passed.
+    assert np.all(replay.initial_residual[~solved] <= TOL)
+    assert np.all(replay.residual <= TOL)
+
+
 # Measured max relative difference of s(t) from s_elastic(1/J(t)) over 0.5 s
 # (5 τ): 25 to 200 steps, both schemes: <= 1.0e-10 (tol 1e-10); areas equal.
 # (Paper scheme at 25 steps, Δt = 0.2 τ > 0.118 τ: 5.0e-3 and 12 elements off,

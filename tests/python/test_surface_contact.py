@@ -870,6 +870,32 @@ def test_cascadic_start_gives_the_cold_solution(cascade_from_128, monkeypatch,
 
 
 @pytest.mark.parametrize("control", ["separation", "load"])
+def test_elastic_solution_records_the_solve(cascade_from_128, monkeypatch, control):
+    surface = cascade_surface()
+    value = ({"separation": 0.35 * surface.h_rms} if control == "separation"
+             else {"load": 0.9})
+    started = vr.elastic_contact(surface, 1e6, 0.5, **value)
+    monkeypatch.setattr(SIMULATE, "CASCADE_MIN_ELEMENTS", 10**12)
+    cold = vr.elastic_contact(surface, 1e6, 0.5, **value)
+    for solution in (started, cold):
+        kinds = (solution.cg_steps, solution.expansion_steps,
+                 solution.proportioning_steps)
+        assert sum(kinds) == solution.iterations and min(kinds) >= 0
+        assert solution.residual <= 1e-10 < solution.initial_residual
+    # Measured: from p = 0 (separation) or a uniform p (load) 0.53 and 1.0,
+    # from the prolonged coarse solution 9.1e-2 and 9.8e-2.
+    assert started.initial_residual < 0.5 * cold.initial_residual
+    small = vr.self_affine_surface(4.5e-6, 4.5e-4, 0.6, rolloff=4, scales=2,
+                                   points_per_min_wavelength=4, seed=1)
+    small_value = ({"separation": 0.35 * small.h_rms} if control == "separation"
+                   else {"load": 0.9})
+    active_set = vr.elastic_contact(small, 1e6, 0.5, solver="active-set", **small_value)
+    assert active_set.iterations > 0
+    assert (active_set.initial_residual, active_set.cg_steps,
+            active_set.expansion_steps, active_set.proportioning_steps) == (0.0, 0, 0, 0)
+
+
+@pytest.mark.parametrize("control", ["separation", "load"])
 def test_cascadic_start_on_a_line_gives_the_cold_solution(monkeypatch, control):
     monkeypatch.setattr(SIMULATE, "LINE_CASCADE_MIN_POINTS", 2**14)
     # The paper's statistics at 8 points per smallest wavelength, N = 2^14.
