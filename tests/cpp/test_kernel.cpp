@@ -341,6 +341,25 @@ TEST(Kernel, SurfaceCoefficientsMatchClosedForm) {
   EXPECT_EQ(inverse[0], inverse[1]);
 }
 
+// The mean mode's stand-in in the inverse kernel is the longest wave: against
+// a search over every |q| (the first smallest in r2c order), for both
+// orientations of a rectangle, periods one ulp apart, a square and a line.
+TEST(Kernel, InverseMeanModeIsTheLongestWave) {
+  const double just_above = std::nextafter(1.0, 2.0);
+  for (const Grid& grid :
+       {Grid::surface(12, 10, 2.0, 3.0), Grid::surface(12, 10, 3.0, 2.0),
+        Grid::surface(8, 16, 1.0, just_above), Grid::surface(8, 16, just_above, 1.0),
+        Grid::surface(8, 8, 1.0, 1.0), Grid::line(64, 1.0)}) {
+    const Kernel kernel(grid, kPoisson);
+    const std::vector<double> magnitudes = kernel.wavenumbers();
+    std::size_t longest = 1;
+    for (std::size_t mode = 1; mode < magnitudes.size(); ++mode) {
+      if (magnitudes[mode] < magnitudes[longest]) longest = mode;
+    }
+    EXPECT_EQ(kernel.inverse_coefficients()[0], 1.0 / kernel.coefficients()[longest]);
+  }
+}
+
 // The influence coefficients by a hand-written inverse DFT of the closed form,
 // and the FFT product against the naive doubly periodic convolution with them.
 TEST(Kernel, SurfaceApplyEqualsNaiveConvolution) {
