@@ -226,13 +226,8 @@ void ConjugateGradientSolver::build_direction(Direction pending, double complian
   } else if (pending == Direction::conjugate_on_smaller_face) {
     precondition(false, compliance);
     next_direction(true, last_curvature);
-    // The last direction still moves the points that left the face: not any
-    // more. A direction that no longer descends (g'd <= 0) restarts.
-    double descent = 0.0;
-    for (Eigen::Index i = 0; i < direction_.size(); ++i) {
-      direction_[i] = free_[i] ? direction_[i] : 0.0;
-      descent += free_gradient_[i] * direction_[i];
-    }
+    // A direction that no longer descends (g'd <= 0) restarts.
+    const double descent = mask_direction_to_face(&free_gradient_);
     if (!(descent > 0.0)) direction_ = preconditioned_;
   }
 }
@@ -246,6 +241,16 @@ bool ConjugateGradientSolver::face_independent_preconditioner() const {
       return true;
   }
   return false;
+}
+
+double ConjugateGradientSolver::mask_direction_to_face(const Vector* weights) {
+  // The last direction still moves the points that left the face: not any more.
+  double sum = 0.0;
+  for (Eigen::Index i = 0; i < direction_.size(); ++i) {
+    direction_[i] = free_[i] ? direction_[i] : 0.0;
+    sum += (weights != nullptr ? (*weights)[i] : 1.0) * direction_[i];
+  }
+  return sum;
 }
 
 void ConjugateGradientSolver::next_direction(bool conjugate, double last_curvature) {
@@ -400,11 +405,7 @@ void ConjugateGradientSolver::solve_load(const Vector& heights, double complianc
       if (pending == Direction::conjugate_on_smaller_face) {
         // As in solve_separation, then back to a zero-sum direction in the
         // preconditioner's metric (the load stays).
-        double total = 0.0;
-        for (Eigen::Index i = 0; i < n; ++i) {
-          direction_[i] = free_[i] ? direction_[i] : 0.0;
-          total += direction_[i];
-        }
+        const double total = mask_direction_to_face(nullptr);
         direction_.noalias() -= (total / weight_sum) * face_weights_;
         if (!(g.dot(direction_) > 0.0)) direction_ = preconditioned_;
       }

@@ -162,6 +162,9 @@ class ConjugateGradientSolver final : public ContactSolver {
   void build_direction(Direction pending, double compliance, double last_curvature);
   /// direction_ = preconditioned_, made conjugate to the last direction if asked.
   void next_direction(bool conjugate, double last_curvature);
+  /// direction_ = 0 off the face free_ (after an expansion step); returns the
+  /// sum over the face of w_i direction_i, w = *weights (nullptr: w = 1).
+  double mask_direction_to_face(const Vector* weights);
   /// response_ = c G direction_; returns direction_' response_.
   double apply_operator(double compliance);
   void proportioning_step(double compliance, double chopped_norm2,
