@@ -14,8 +14,7 @@ double signed_index(std::size_t bin, std::size_t n) {
 }
 
 // Calls visit(mode, q_components, row, column) for every r2c mode of the grid,
-// in order (a line is one row). Row by row: a division and a modulo a mode
-// took a quarter of a 256^2 kernel's set-up.
+// in order (a line is one row); row by row, with no division or modulo a mode.
 template <typename Visit>
 void for_each_mode(const Grid& grid, Visit visit) {
   const std::size_t half = grid.columns() / 2 + 1;
