@@ -23,6 +23,12 @@ Kernel: 2 (1 - nu^2) / |q| times the element sinc). Output:
 bench/results/fixed_face_preconditioners.txt.
 
     python bench/fixed_face_preconditioners.py [--side 128] [--radius 3]
+        [--paper] [--spectrum-only]
+
+--paper takes the paper's statistics at 8 points per shortest wavelength
+(|k| = 4..side/8, compare.py's growth rows) instead of the one refined surface;
+--spectrum-only stops after the spectrum (how its largest eigenvalue grows
+with the grid: a few seconds a side).
 """
 
 from __future__ import annotations
@@ -72,12 +78,17 @@ def main(argv=None) -> int:
     parser.add_argument("--side", type=int, default=128)
     parser.add_argument("--radius", type=int, default=3,
                         help="cells of G^-1 kept in the Schur correction")
+    parser.add_argument("--paper", action="store_true",
+                        help="the paper's statistics (|k| = 4..side/8) instead of "
+                             "the one refined surface")
+    parser.add_argument("--spectrum-only", action="store_true")
     args = parser.parse_args(argv)
     n = args.side
     # compare.py's surface (|k| = 4..32, H = 0.6), n / 32 points on its shortest
-    # wavelength.
-    surface = vr.self_affine_surface(4.5e-6, 4.5e-4, 0.6, rolloff=4, scales=8,
-                                     points_per_min_wavelength=n // 32, seed=1)
+    # wavelength; or its paper-statistics family, 8 points on it.
+    scales, points = (n // 32, 8) if args.paper else (8, n // 32)
+    surface = vr.self_affine_surface(4.5e-6, 4.5e-4, 0.6, rolloff=4, scales=scales,
+                                     points_per_min_wavelength=points, seed=1)
     solution = vr.elastic_contact(surface, 1e6, 0.5, separation=0.35 * surface.h_rms)
     face = (solution.pressure > 0).ravel()
     inside, outside = np.flatnonzero(face), np.flatnonzero(~face)
@@ -138,6 +149,8 @@ def main(argv=None) -> int:
           f"({boundary.mean():.3f} of the face), participation "
           f"{(1 / (weights ** 2).sum(axis=0)).min():.0f} to "
           f"{(1 / (weights ** 2).sum(axis=0)).max():.0f} points")
+    if args.spectrum_only:
+        return 0
     for count in (5, 20, 40, 60):
         print(f"  deflating the {count:>2} largest eigenvectors:                  "
               f"{pcg(apply_k, apply_m, rhs, deflation=vectors[:, :count])}")
