@@ -305,11 +305,11 @@ def elastic_contact(
             unit = "N/m" if len(grid.shape) == 1 else "N per cell"
             raise ValueError(f"load must be > 0 ({unit}), got {load}")
         control, value = _core.Control.load, float(load)
+    heights = np.asarray(profile.heights, dtype=float)
     start, coarse_iterations = _cascadic_start(
-        np.asarray(profile.heights, dtype=float), grid, material, body, control, value,
-        options)
+        heights, grid, material, body, control, value, options)
     out = _core.solve_contact(
-        profile.heights.ravel(), list(grid.shape), list(grid.lengths), material.nu,
+        heights.ravel(), list(grid.shape), list(grid.lengths), material.nu,
         1.0 / material.E0, control,
         value, options.solver, _core_solver_options(options), initial_pressure=start,
         boundary_factor=factors,
@@ -318,8 +318,7 @@ def elastic_contact(
     area = grid.element_measure * np.count_nonzero(pressure > 0)
     # u = G p / E = g + h - s: both solvers end on a gap recomputed by FFT, so
     # no second kernel and transform (at 256^2 they took 2 of a 57 ms solve).
-    heights = np.asarray(profile.heights, dtype=float).ravel()
-    displacement = out.gap + heights - out.separation
+    displacement = out.gap + heights.ravel() - out.separation
     return ElasticSolution(
         pressure=pressure.reshape(grid.shape),
         gap=out.gap.reshape(grid.shape),
